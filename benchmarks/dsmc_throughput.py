@@ -12,11 +12,11 @@ def rng_floor(sim, chunks, accepted):
     from imm_ns.dsmc.rng import seed_state
     p, n, d = sim.p, sim.p.particles, sim.p.d
     k = n if p.model == "imm" else max(1, int(n / sim.p_acc))
-    st = seed_state(123)
-    kernel.random_floor(st, 10, 10, n, d, sim.xi2 > 0, p.model == "ihs")
+    st = seed_state(123, 8)
+    kernel.random_floor(st, kernel.dims(d), 10, 10, n, sim.xi2 > 0, p.model == "ihs")
     t0 = time.perf_counter()
     for _ in range(chunks):
-        kernel.random_floor(st, k, accepted // chunks, n, d, sim.xi2 > 0, p.model == "ihs")
+        kernel.random_floor(st, kernel.dims(d), k, accepted // chunks, n, sim.xi2 > 0, p.model == "ihs")
     return time.perf_counter() - t0
 
 

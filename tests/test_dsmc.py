@@ -55,23 +55,52 @@ def test_collisions_conserve_momentum_and_dissipate_energy():
     rng = np.random.default_rng(3)
     for alpha in (1.0, 0.6):
         for ihs_kernel in (False, True):
-            v = rng.standard_normal((3, 3))
+            s = np.zeros((3, 4))
+            s[:, :3] = rng.standard_normal((3, 3))
+            v = s[:, :3]
             p0, e0 = v.sum(axis=0), (v**2).sum()
-            ref = v.copy()
-            st = seed_state(17)
+            ref = s.copy()
+            st = seed_state(17, 8)
             k = 200
-            _, coll, _, _ = kernel.exact_chunk(v, np.zeros(3), 0.0, 1.0, k, st.copy(), alpha, 0.0, 0.0, ihs_kernel, 10.0)
+            _, _, coll, _, _ = kernel.exact_chunk(s, kernel.dims(3), 0.0, 1.0, 1.0, k, st.copy(), alpha, 0.0, 0.0,
+                                                  ihs_kernel, 10.0)
             assert coll > 0
             np.testing.assert_allclose(v.sum(axis=0), p0, atol=1e-12)
             if alpha == 1.0:
                 assert (v**2).sum() == pytest.approx(e0, rel=1e-12)
             else:
                 assert (v**2).sum() < e0
-            # the same attempts one at a time (same random stream) give the same velocities
+            # the same attempts one at a time (same random streams, although the pair indices are drawn
+            # ahead within a chunk) give the same velocities
             w, st1, t = ref.copy(), st.copy(), 0.0
             for _ in range(k):
-                t = kernel.exact_chunk(w, np.zeros(3), t, 1.0, 1, st1, alpha, 0.0, 0.0, ihs_kernel, 10.0)[0]
-            np.testing.assert_allclose(w, v, rtol=1e-12, atol=1e-12)
+                t = kernel.exact_chunk(w, kernel.dims(3), t, 1.0, 1.0, 1, st1, alpha, 0.0, 0.0, ihs_kernel, 10.0)[0]
+            np.testing.assert_allclose(w, s, rtol=1e-12, atol=1e-12)
+
+
+def test_thermostat_chunking_and_clock_rebase_do_not_change_the_dynamics():
+    """With drag and noise, one chunk of k attempts equals k chunks of one attempt, and rebasing the
+    drag clocks (G *= F, F = 1) between attempts changes nothing beyond rounding."""
+    from imm_ns.dsmc.rng import seed_state
+    rng = np.random.default_rng(5)
+    for d in (2, 3):
+        s = np.ones((7, d + 1))
+        s[:, :d] = rng.standard_normal((7, d))
+        ref = s.copy()
+        st = seed_state(23, 8)
+        k = 300
+        t, F, *_ = kernel.exact_chunk(s, kernel.dims(d), 0.0, 1.0, 3.5, k, st.copy(), 0.7, 0.4, 0.9, False, 1.0)
+        w, st1, t1, F1 = ref.copy(), st.copy(), 0.0, 1.0
+        for i in range(k):
+            t1, F1, *_ = kernel.exact_chunk(w, kernel.dims(d), t1, F1, 3.5, 1, st1, 0.7, 0.4, 0.9, False, 1.0)
+            if i % 7 == 0:
+                kernel.rebase_clocks(w, F1)
+                F1 = 1.0
+        assert t1 == pytest.approx(t, rel=1e-12)
+        np.testing.assert_allclose(w[:, :d], s[:, :d], rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(w[:, d] * F1, s[:, d] * F, rtol=1e-10)      # the same OU factors
+        # the clock is the exact OU factor: G_p F = exp(-gamma (t - t_p)) <= 1
+        assert np.all(s[:, d] * F <= 1 + 1e-12)
 
 
 def test_random_numbers():
@@ -89,15 +118,18 @@ def test_random_numbers():
     assert not np.array_equal(kernel.normals(seed_state(1), 10), kernel.normals(seed_state(2), 10))
     np.testing.assert_array_equal(kernel.normals(seed_state(3), 10), kernel.normals(seed_state(3), 10))
     for d in (2, 3, 4):
-        st, u = seed_state(4), np.empty(d)
         m = 100_000
-        acc = np.zeros((m, d))
-        for i in range(m):
-            kernel.unit_vector(st, u, d)
-            acc[i] = u
+        acc = kernel.unit_vectors(seed_state(4), m, d)
         np.testing.assert_allclose(np.linalg.norm(acc, axis=1), 1.0, rtol=1e-12)
         np.testing.assert_allclose((acc**2).mean(axis=0), 1 / d, atol=4 / sqrt(m))
         assert np.abs(acc.mean(axis=0)).max() < 4 / sqrt(m)
+    # exponentials (ziggurat): mean, variance and tails, including beyond the base strip at 7.697
+    e = kernel.exponentials(seed_state(5), n)
+    assert abs(e.mean() - 1) < 4 / sqrt(n) and abs(e.var() - 1) < 4 * sqrt(8 / n)
+    assert e.min() >= 0
+    for c in (0.5, 1.0, 3.0, 7.0, 7.697117470131487, 9.0):
+        p = np.exp(-c)
+        assert abs((e > c).mean() - p) < 4 * sqrt(p * (1 - p) / n) + 1 / n, c
 
 
 def test_momentum_does_not_drift():
@@ -134,7 +166,7 @@ def test_relaxation_is_detected():
 def test_killed_run_resumes_as_if_never_stopped(tmp_path):
     """A subprocess is killed mid-run (SIGKILL after its first checkpoint); rerun, it resumes from the
     checkpoint and reports exactly the numbers of an uninterrupted run."""
-    args = ["--model", "imm", "--d", "3", "--alpha", "0.5", "--xi", "1", "--particles", "3000", "--samples", "1500",
+    args = ["--model", "imm", "--d", "3", "--alpha", "0.5", "--xi", "1", "--particles", "10000", "--samples", "4000",
             "--seed", "4", "--format", "json"]
     env = {**os.environ, "IMM_NS_CHECKPOINT_EVERY": "20"}
     cmd = [sys.executable, "-m", "imm_ns.cli", "simulate", *args, "--cache", str(tmp_path / "c")]

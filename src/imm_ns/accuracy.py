@@ -126,7 +126,7 @@ def parallel_study(quick):
     from .dsmc.simulate import SimParams
     from .dsmc.sweep import run_points, stopping_rule
     import tempfile
-    n, samples = (5000, 150) if quick else (20_000, 400)
+    n, samples = (5000, 150) if quick else (100_000, 400)
     pts = [SimParams("imm", 3, a, 0.62, 0.5, 0.5, n, seed=31) for a in (0.2, 0.4, 0.6, 0.8)]
     out = []
     for workers in (1, 2):

@@ -1,9 +1,9 @@
 """Compiled (numba) kernels of the direct simulation Monte Carlo: one pass over a chunk of events.
 
-The random numbers come from a xoshiro256** generator with ziggurat normals compiled into the
-loop (state: four uint64 words, saved in checkpoints), so a run is reproducible from its seed,
-resumable exactly, and the cost of the random numbers alone (``random_floor``) is the floor of
-the method.
+The random numbers come from xoshiro256** generators with ziggurat normals and exponentials compiled
+into the loop (two streams of four uint64 words each, saved in checkpoints), so a run is
+reproducible from its seed, resumable exactly, and the cost of the random numbers alone
+(``random_floor``) is the floor of the method.
 
 Scheme ``exact``: collision attempts form a Poisson process in time (rate ``rate``); an attempt
 picks a random pair, advances both particles from their own last event time with the exact
@@ -11,18 +11,97 @@ Ornstein-Uhlenbeck propagator of the thermostat (drag gamma_b, noise xi_b^2), an
 (IHS: accepted with probability |g|/g_max, sigma drawn from the hard-sphere kernel). Events are
 processed strictly one after another, so no particle is ever updated on a stale velocity and
 there is no time step: the only approximations are finite N and the Monte Carlo noise.
+
+Particle state: one row per particle, ``s[p, :d]`` its velocity at its own last event and
+``s[p, d]`` its clock. With drag (gamma > 0) the clock is G_p = exp(gamma (t_p - t_ref)) and the
+kernel carries F = exp(-gamma (t - t_ref)), so the OU factor exp(-gamma (t - t_p)) = F G_p costs a
+multiplication (F is advanced by a short Taylor series of exp(-gamma dt) per attempt, and the
+reference t_ref is moved whenever convenient: G_p *= F, F = 1). Without drag the clock is t_p.
+A row is one 32-byte block for d = 3 (one cache line touched per particle), and the pair indices
+are drawn a few attempts ahead from their own stream so that their rows can be prefetched.
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from numba import njit, uint64
+from llvmlite import ir
+from numba import carray, njit, types, uint64
+from numba.core import cgutils
+from numba.extending import intrinsic
 
-from .rng import _R, FN as _FN, KN as _KN, WN as _WN
+from .rng import _R, FE as _FE, FN as _FN, KE as _KE, KNI as _KNI, RE as _RE, WE as _WE, WN as _WN
+
+LOOKAHEAD = 16          # attempts whose pair indices are drawn (and rows prefetched) ahead
 
 
-# --- random numbers: xoshiro256** words, ziggurat normals (tables in rng.py) -------------------
+def dims(d):
+    """The ``dims`` argument of the kernels: a tuple whose length d is a compile-time constant, so that
+    the loops over components unroll and the small vectors (relative velocity, noise, sigma) live in
+    registers (about 2x faster than a run-time d with heap scratch arrays, measured)."""
+    return (0,) * int(d)
+
+
+@intrinsic
+def prefetch(typingctx, arr, idx):
+    """Hint the CPU to bring row ``idx`` of the 2-d array ``arr`` into cache (llvm.prefetch; no effect
+    on results)."""
+    if not (isinstance(arr, types.Array) and arr.ndim == 2):
+        return None
+    sig = types.void(arr, types.intp)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        zero = context.get_constant(types.intp, 0)
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1], zero], wraparound=False)
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        builder.call(fn, [builder.bitcast(ptr, i8p), i32(1), i32(3), i32(1)])   # write, keep, data
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@intrinsic
+def _stack(typingctx, shape, mult, dtype):
+    """Pointer to a buffer of len(shape) * mult elements of ``dtype`` on the stack of the calling
+    kernel (shape: a tuple or an integer literal; mult: an integer literal). Unlike np.empty, the
+    compiler knows it aliases nothing, and keeps it in registers when it is indexed by constants."""
+    if isinstance(shape, types.BaseTuple):
+        size = len(shape)
+    elif isinstance(shape, types.IntegerLiteral):
+        size = shape.literal_value
+    else:
+        return None
+    if not isinstance(mult, types.IntegerLiteral) or not isinstance(dtype, types.NumberClass):
+        return None
+    elem = dtype.instance_type
+    sig = types.CPointer(elem)(shape, mult, dtype)
+
+    def codegen(context, builder, signature, args):
+        return cgutils.alloca_once(builder, context.get_value_type(elem), size=size * mult.literal_value)
+
+    return sig, codegen
+
+
+# --- random numbers: xoshiro256** words, ziggurat normals and exponentials (tables in rng.py) ---
+# The generator state S is a tuple of four uint64 words passed in and returned by every draw, so that
+# inside a kernel it lives in registers (a state array would be re-read after every store to the
+# particle arrays, which the compiler cannot prove distinct from it). ``load`` / ``store`` move it
+# between a kernel and the checkpointed state array.
+
+@njit(cache=True, inline="always")
+def load(st, off):
+    return (st[off], st[off + 1], st[off + 2], st[off + 3])
+
+
+@njit(cache=True, inline="always")
+def store(st, off, S):
+    st[off], st[off + 1], st[off + 2], st[off + 3] = S
+
 
 @njit(cache=True, inline="always")
 def _rotl(x, k):
@@ -30,8 +109,8 @@ def _rotl(x, k):
 
 
 @njit(cache=True, inline="always")
-def next_u64(st):
-    s0, s1, s2, s3 = st[0], st[1], st[2], st[3]
+def next_u64(S):
+    s0, s1, s2, s3 = S
     result = _rotl(s1 * uint64(5), 7) * uint64(9)
     t = s1 << uint64(17)
     s2 ^= s0
@@ -40,58 +119,79 @@ def next_u64(st):
     s0 ^= s3
     s2 ^= t
     s3 = _rotl(s3, 45)
-    st[0], st[1], st[2], st[3] = s0, s1, s2, s3
-    return result
+    return result, (s0, s1, s2, s3)
 
 
 @njit(cache=True, inline="always")
-def uniform(st):
+def uniform(S):
     """U in (0, 1): the top 53 bits, offset by half an ulp (never 0, so log is safe)."""
-    return (float(next_u64(st) >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
+    u, S = next_u64(S)
+    return (float(u >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0), S
 
 
 @njit(cache=True, inline="always")
-def index(st, n):
+def index(S, n):
     """Uniform integer in [0, n) (bias below n / 2^53)."""
-    return int(uniform(st) * n)
+    u, S = uniform(S)
+    return int(u * n), S
 
 
 @njit(cache=True, inline="always")
-def exponential(st):
-    return -math.log(uniform(st))
+def exponential(S):
+    """Standard exponential, Marsaglia-Tsang ziggurat (256 layers; about 1.02 words, rarely a log)."""
+    while True:
+        u, S = next_u64(S)
+        jz = np.int64(u >> uint64(11))                # uniform in [0, 2^53)
+        iz = int(u & uint64(255))
+        x = jz * _WE[iz]
+        if jz < _KE[iz]:
+            break
+        if iz == 0:                                   # the base strip: the tail beyond RE
+            w, S = uniform(S)
+            x = _RE - math.log(w)
+            break
+        w, S = uniform(S)
+        if _FE[iz] + w * (_FE[iz - 1] - _FE[iz]) < math.exp(-x):
+            break                                     # accepted in the wedge
+    return x, S
 
 
 @njit(cache=True, inline="always")
-def normal(st):
+def normal(S):
     """Standard normal, Marsaglia-Tsang ziggurat (about 1.01 words per normal)."""
     while True:
-        u = next_u64(st)
+        u, S = next_u64(S)
         hz = np.int64(u >> uint64(8)) - np.int64(36028797018963968)   # uniform in [-2^55, 2^55)
         iz = int(u & uint64(127))
         x = hz * _WN[iz]
-        if abs(hz) < _KN[iz]:
+        if abs(hz) < _KNI[iz]:
             break
         if iz == 0:                                   # the base strip: the tail beyond R
             while True:
-                x = -math.log(uniform(st)) / _R
-                y = -math.log(uniform(st))
+                w1, S = uniform(S)
+                w2, S = uniform(S)
+                x = -math.log(w1) / _R
+                y = -math.log(w2)
                 if y + y >= x * x:
                     break
             x = _R + x if hz > 0 else -_R - x
             break
-        if _FN[iz] + uniform(st) * (_FN[iz - 1] - _FN[iz]) < math.exp(-0.5 * x * x):
+        w, S = uniform(S)
+        if _FN[iz] + w * (_FN[iz - 1] - _FN[iz]) < math.exp(-0.5 * x * x):
             break                                     # accepted in the wedge
-    return x
+    return x, S
 
 
 @njit(cache=True, inline="always")
-def unit_vector(st, out, d):
-    """A direction uniform on the unit sphere of R^d: Marsaglia (1972) for d = 3 (two uniforms on
-    the disk, no normal deviates), normalized normal deviates otherwise."""
+def unit_vector(S, out, d):
+    """A direction uniform on the unit sphere of R^d into ``out``: Marsaglia (1972) for d = 3 (two
+    uniforms on the disk, no normal deviates), normalized normal deviates otherwise. Returns S."""
     if d == 3:
         while True:
-            a = 2.0 * uniform(st) - 1.0
-            b = 2.0 * uniform(st) - 1.0
+            a, S = uniform(S)
+            b, S = uniform(S)
+            a = 2.0 * a - 1.0
+            b = 2.0 * b - 1.0
             q = a * a + b * b
             if q < 1.0:
                 break
@@ -99,96 +199,177 @@ def unit_vector(st, out, d):
         out[0] = a * r
         out[1] = b * r
         out[2] = 1.0 - 2.0 * q
-        return
+        return S
     nn = 0.0
     for c in range(d):
-        out[c] = normal(st)
-        nn += out[c] * out[c]
+        x, S = normal(S)
+        out[c] = x
+        nn += x * x
     nn = math.sqrt(nn)
     for c in range(d):
         out[c] /= nn
+    return S
 
+
+# Array-in, array-out versions (tests, benchmarks, the driver): ``st`` is a 4-word state array.
 
 @njit(cache=True)
 def normals(st, n):
+    S = load(st, 0)
     out = np.empty(n)
     for i in range(n):
-        out[i] = normal(st)
+        out[i], S = normal(S)
+    store(st, 0, S)
+    return out
+
+
+@njit(cache=True)
+def exponentials(st, n):
+    S = load(st, 0)
+    out = np.empty(n)
+    for i in range(n):
+        out[i], S = exponential(S)
+    store(st, 0, S)
+    return out
+
+
+@njit(cache=True)
+def unit_vectors(st, n, d):
+    S = load(st, 0)
+    out = np.empty((n, d))
+    u = np.empty(d)
+    for i in range(n):
+        S = unit_vector(S, u, d)
+        out[i] = u
+    store(st, 0, S)
     return out
 
 
 # --- dynamics -------------------------------------------------------------------------------
 
 @njit(cache=True, inline="always")
-def _ou(v, p, dt, gamma, xi2, noise, off, d):
-    """Exact OU update of particle p over dt: v e^{-g dt} + sqrt(xi2 (1-e^{-2 g dt})/2g) N.
+def _expneg(x):
+    """exp(-x), x >= 0: Taylor to x^5 below 1e-3 (relative error < x^6/720 < 2e-21), else math.exp."""
+    if x < 1e-3:
+        return 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0)))))
+    return math.exp(-x)
 
-    One transcendental: with m = expm1(-g dt), e = 1 + m and 1 - e^2 = -m (2 + m) (no cancellation).
-    """
+
+@njit(cache=True, inline="always")
+def _ou(s, p, t, F, Finv, gamma, xi2, cvar, noise, off, d):
+    """Exact OU update of particle p from its clock to time t: v e + sqrt(var) N, with
+    e = exp(-gamma (t - t_p)) = F G_p and var = xi2 (1 - e^2) / (2 gamma) (xi2 (t - t_p) without drag);
+    cvar = xi2 / (2 gamma) (or xi2). Sets the clock to t (G_p = 1/F)."""
     if gamma > 0.0:
-        m = math.expm1(-gamma * dt)
-        e = 1.0 + m
+        e = F * s[p, d]
         if xi2 > 0.0:
-            s = math.sqrt(xi2 * (-m * (2.0 + m)) / (2.0 * gamma))
+            sd = math.sqrt(cvar * max(0.0, (1.0 - e) * (1.0 + e)))
             for c in range(d):
-                v[p, c] = v[p, c] * e + s * noise[off + c]
+                s[p, c] = s[p, c] * e + sd * noise[off + c]
         else:
             for c in range(d):
-                v[p, c] *= e
-    elif xi2 > 0.0:
-        s = math.sqrt(xi2 * dt)
+                s[p, c] *= e
+        s[p, d] = Finv
+    else:
+        sd = math.sqrt(cvar * max(0.0, t - s[p, d]))
         for c in range(d):
-            v[p, c] += s * noise[off + c]
+            s[p, c] += sd * noise[off + c]
+        s[p, d] = t
+
+
+@njit(cache=True, inline="always")
+def _pair(S, n):
+    i, S = index(S, n)
+    j, S = index(S, n - 1)
+    j += j >= i
+    return i, j, S
 
 
 @njit(cache=True)
-def exact_chunk(v, tlast, t, rate, n_att, st, alpha, gamma, xi2, ihs, gmax):
-    """Process n_att attempts, drawing random numbers from the state ``st`` (4 uint64 words).
+def rebase_clocks(s, F):
+    """Move the drag clocks' reference to the current time: G_p *= F (then F = 1)."""
+    n, d = s.shape[0], s.shape[1] - 1
+    for p in range(n):
+        s[p, d] *= F
 
-    Per attempt: an exponential waiting time, two particle indices, the OU noise of both particles
-    (2d normals, if there is noise), then IMM: d normals for sigma; IHS: a uniform for the
-    acceptance |g|/g_max and, if accepted, a uniform and d normals for sigma from the hard-sphere
-    kernel. Returns (time of the last attempt, collisions, majorant exceedances, max |g| seen).
+
+@njit(cache=True)
+def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax):
+    """Process n_att attempts on the particle state ``s`` (n, d+1) from time t (F = exp(-gamma (t - t_ref))),
+    d = len(dims) (see ``dims``).
+
+    Random numbers from the two streams in ``st`` (8 words): the pair indices from the second
+    (drawn LOOKAHEAD attempts ahead, in order), all else from the first: per attempt an exponential waiting time, the OU noise of both particles (2d
+    normals, if there is noise), then IMM: a direction sigma; IHS: a uniform for the acceptance
+    |g|/g_max and, if accepted, a uniform and a direction for sigma from the hard-sphere kernel.
+    The stream of each is the same however the attempts are split into chunks.
+    Returns (t, F, collisions, majorant exceedances, max |g| seen).
     """
-    n, d = v.shape
+    n = s.shape[0]
+    d = len(dims)
+    assert s.shape[1] == d + 1
     thermo = gamma > 0.0 or xi2 > 0.0
-    g = np.empty(d)
-    z = np.empty(2 * d)
-    perp = np.empty(d)
-    sig_v = np.empty(d)
+    cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
+    inv_rate = 1.0 / rate
+    g = carray(_stack(dims, 1, np.float64), d)
+    z = carray(_stack(dims, 2, np.float64), 2 * d)
+    perp = carray(_stack(dims, 1, np.float64), d)
+    sig_v = carray(_stack(dims, 1, np.float64), d)
+    ring_i = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
+    ring_j = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
+    S = load(st, 0)
+    Si = load(st, 4)
+    for k in range(min(LOOKAHEAD, n_att)):
+        ring_i[k], ring_j[k], Si = _pair(Si, n)
+        prefetch(s, ring_i[k])
+        prefetch(s, ring_j[k])
     coll = 0
     exceed = 0
     gseen = 0.0
     half = 0.5 * (1.0 + alpha)
+    Finv = 1.0 / F
     for k in range(n_att):
-        t += exponential(st) / rate
-        i = index(st, n)
-        j = index(st, n - 1)
-        if j >= i:
-            j += 1
+        slot = k & (LOOKAHEAD - 1)
+        i = ring_i[slot]
+        j = ring_j[slot]
+        if k + LOOKAHEAD < n_att:
+            a, b, Si = _pair(Si, n)
+            ring_i[slot] = a
+            ring_j[slot] = b
+            prefetch(s, a)
+            prefetch(s, b)
+        dt, S = exponential(S)
+        dt *= inv_rate
+        t += dt
         if thermo:
+            if gamma > 0.0:
+                F *= _expneg(gamma * dt)
+                if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
+                    rebase_clocks(s, F)
+                    F = 1.0
+                Finv = 1.0 / F
             if xi2 > 0.0:
                 for c in range(2 * d):
-                    z[c] = normal(st)
-            _ou(v, i, t - tlast[i], gamma, xi2, z, 0, d)
-            _ou(v, j, t - tlast[j], gamma, xi2, z, d, d)
-            tlast[i] = t
-            tlast[j] = t
+                    z[c], S = normal(S)
+            _ou(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d)
+            _ou(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d)
         gg = 0.0
         for c in range(d):
-            g[c] = v[i, c] - v[j, c]
+            g[c] = s[i, c] - s[j, c]
             gg += g[c] * g[c]
         if ihs:
             gn = math.sqrt(gg)
             if gn > gseen:
                 gseen = gn
-            if uniform(st) * gmax >= gn:
+            w, S = uniform(S)
+            if w * gmax >= gn:
                 continue                                  # rejected attempt (thinning)
             if gn > gmax:
                 exceed += 1
             # sigma from the kernel Theta(s.g)(s.g): cos(theta) = x with density x (1-x^2)^((d-3)/2)
-            x = math.sqrt(1.0 - uniform(st) ** (2.0 / (d - 1)))
-            unit_vector(st, perp, d)
+            u, S = uniform(S)
+            x = math.sqrt(1.0 - (u if d == 3 else u ** (2.0 / (d - 1))))
+            S = unit_vector(S, perp, d)
             dot = 0.0
             for c in range(d):
                 dot += perp[c] * g[c]
@@ -203,79 +384,96 @@ def exact_chunk(v, tlast, t, rate, n_att, st, alpha, gamma, xi2, ihs, gmax):
                 sig_v[c] = x * g[c] / gn + y * perp[c] / nn
                 sg += sig_v[c] * g[c]
         else:
-            unit_vector(st, sig_v, d)
+            S = unit_vector(S, sig_v, d)
             sg = 0.0
             for c in range(d):
                 sg += sig_v[c] * g[c]
         f = half * sg
         for c in range(d):
             dv = f * sig_v[c]
-            v[i, c] -= dv
-            v[j, c] += dv
+            s[i, c] -= dv
+            s[j, c] += dv
         coll += 1
-    return t, coll, exceed, gseen
+    store(st, 0, S)
+    store(st, 4, Si)
+    return t, F, coll, exceed, gseen
 
 
 @njit(cache=True)
-def random_floor(st, n_att, n_acc, n, d, noise, ihs):
+def random_floor(st, dims, n_att, n_acc, n, noise, ihs):
     """Draw exactly the random numbers of a chunk (n_att attempts, n_acc accepted) and nothing else."""
-    s = 0.0
+    d = len(dims)
+    S = load(st, 0)
+    Si = load(st, 4)
+    acc = 0.0
     for k in range(n_att):
-        s += exponential(st)
-        s += index(st, n) + index(st, n - 1)
+        x, S = exponential(S)
+        i, j, Si = _pair(Si, n)
+        acc += x + i + j
         if noise:
             for c in range(2 * d):
-                s += normal(st)
+                x, S = normal(S)
+                acc += x
         if ihs:
-            s += uniform(st)
-    u = np.empty(d)
+            x, S = uniform(S)
+            acc += x
+    u = carray(_stack(dims, 1, np.float64), d)
     for k in range(n_acc):
         if ihs:
-            s += uniform(st)
-        unit_vector(st, u, d)
-        s += u[0]
-    return s
+            x, S = uniform(S)
+            acc += x
+        S = unit_vector(S, u, d)
+        acc += u[0]
+    store(st, 0, S)
+    store(st, 4, Si)
+    return acc
 
 
 @njit(cache=True, inline="always")
-def _remove_mean(v):
+def _remove_mean(s, dims):
     """Subtract the mean velocity from every particle (total momentum to zero); returns nothing."""
-    n, d = v.shape
-    mean = np.zeros(d)
+    n = s.shape[0]
+    d = len(dims)
+    mean = carray(_stack(dims, 1, np.float64), d)
+    for c in range(d):
+        mean[c] = 0.0
     for p in range(n):
         for c in range(d):
-            mean[c] += v[p, c]
+            mean[c] += s[p, c]
     for c in range(d):
         mean[c] /= n
     for p in range(n):
         for c in range(d):
-            v[p, c] -= mean[c]
+            s[p, c] -= mean[c]
 
 
 @njit(cache=True)
-def conditional_moments(v, tlast, t, gamma, xi2):
-    """Moments at the common time t without moving any particle: E[|v_p(t)|^2] and E[|v_p(t)|^4]
-    given v_p at its own last event time, from the Gaussian OU transition (no random numbers).
+def conditional_moments(s, dims, t, F, gamma, xi2):
+    """Moments at time t without moving any particle: E[|v_p(t)|^2] and E[|v_p(t)|^4] given v_p at
+    its own last event, from the Gaussian OU transition (no random numbers). Returns (T, <v^4>).
 
     The mean velocity of the stored velocities is removed first (the thermostat's noise would
-    otherwise let the total momentum random-walk; collisions conserve it). Returns (T, <v^4>).
+    otherwise let the total momentum random-walk; collisions conserve it). With drag, the clocks
+    are rebased to t on the way (G_p *= F): the caller continues with F = 1.
     """
-    n, d = v.shape
-    _remove_mean(v)
+    n = s.shape[0]
+    d = len(dims)
+    _remove_mean(s, dims)
+    cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
     s2 = 0.0
     s4 = 0.0
     for p in range(n):
         ww = 0.0
         for c in range(d):
-            ww += v[p, c] * v[p, c]
-        dt = t - tlast[p]
+            ww += s[p, c] * s[p, c]
         if gamma > 0.0:
-            m = math.expm1(-2.0 * gamma * dt)
-            e2 = 1.0 + m
-            var = -xi2 * m / (2.0 * gamma)
+            e = F * s[p, d]
+            s[p, d] = e
+            e2 = e * e
+            var = cvar * max(0.0, (1.0 - e) * (1.0 + e))
         else:
             e2 = 1.0
-            var = xi2 * dt
+            var = cvar * max(0.0, t - s[p, d])
         s2 += e2 * ww + d * var
         s4 += e2 * e2 * ww * ww + 2.0 * (d + 2) * e2 * ww * var + d * (d + 2) * var * var
     return s2 / (n * d), s4 / n
@@ -286,8 +484,11 @@ def split_step(v, dt, n_coll, pi, pj, sig, ou, alpha, gamma, xi2):
     """The naive split scheme (the baseline): thermostat on every particle for dt, then n_coll
     IMM collisions of random pairs. First order in dt: its a2 is biased by O(dt)."""
     n, d = v.shape
+    e = math.exp(-gamma * dt)
+    sd = math.sqrt(xi2 * (1.0 - e * e) / (2.0 * gamma)) if gamma > 0.0 else math.sqrt(xi2 * dt)
     for p in range(n):
-        _ou(v, p, dt, gamma, xi2, ou[p], 0, d)
+        for c in range(d):
+            v[p, c] = v[p, c] * e + sd * ou[p, c]
     half = 0.5 * (1.0 + alpha)
     for k in range(n_coll):
         i = pi[k]

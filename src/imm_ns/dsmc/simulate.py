@@ -35,7 +35,7 @@ from ..errors import InputError
 from ..state import THRESHOLD, check_model
 from .rng import seed_state
 
-SIM_VERSION = "3"
+SIM_VERSION = "4"
 SCHEMES = ("exact", "split")
 BATCHES = 20
 MIN_TAIL = 200
@@ -76,6 +76,14 @@ def check_sim_params(p):
     if p.xi != THRESHOLD and p.beta == 0:
         raise InputError("--xi: beta = 0 (stochastic thermostat) fixes xi*_s = zeta*_s; use --xi threshold")
     return p
+
+
+def particle_state(n, d):
+    """An (n, d+1) float array (velocity, clock per row) whose rows start on 64-byte boundaries
+    when d = 3 (one cache line per particle)."""
+    buf = np.empty(n * (d + 1) + 8)
+    off = (-buf.ctypes.data % 64) // 8
+    return buf[off: off + n * (d + 1)].reshape(n, d + 1)
 
 
 def solid_angle(d):
@@ -183,14 +191,21 @@ class Simulation:
             self._fresh()
 
     # --- state ------------------------------------------------------------
+    @property
+    def v(self):
+        """Velocities at each particle's last event (a view of the state)."""
+        return self.s[:, : self.p.d]
+
     def _fresh(self):
         n, d = self.p.particles, self.p.d
         self.rng = np.random.Generator(np.random.PCG64(self.p.seed))   # initial state, split scheme
-        self.st = seed_state(self.p.seed)                                # the exact scheme's generator
-        self.v = self.rng.standard_normal((n, d))          # Maxwellian at T = 1
-        self.v -= self.v.mean(axis=0)
-        self.tlast = np.zeros(n)
+        self.st = seed_state(self.p.seed, 8)                             # the exact scheme's two streams
+        v = self.rng.standard_normal((n, d))                              # Maxwellian at T = 1
+        self.s = particle_state(n, d)
+        self.s[:, :d] = v - v.mean(axis=0)
+        self.s[:, d] = 1.0 if self.gamma > 0 else 0.0                     # every clock at t = 0
         self.t = 0.0
+        self.F = 1.0
         self.gmax = 5.0 * math.sqrt(2.0)
         self.p_acc = 0.3
         self.a2s, self.Ts = [], []
@@ -201,8 +216,8 @@ class Simulation:
 
     def _save(self):
         tmp = self.checkpoint.with_name(self.checkpoint.name + ".tmp.npz")
-        np.savez(tmp, v=self.v, tlast=self.tlast, a2s=np.array(self.a2s), Ts=np.array(self.Ts),
-                 scalars=np.array([self.t, self.gmax, self.p_acc, self.collisions, self.attempts, self.exceed,
+        np.savez(tmp, s=self.s, a2s=np.array(self.a2s), Ts=np.array(self.Ts),
+                 scalars=np.array([self.t, self.F, self.gmax, self.p_acc, self.collisions, self.attempts, self.exceed,
                                    self.wall]),
                  rng=np.array(json.dumps(self.rng.bit_generator.state)), st=self.st, key=np.array(self.p.key()))
         os.replace(tmp, self.checkpoint)
@@ -211,9 +226,10 @@ class Simulation:
         with np.load(self.checkpoint, allow_pickle=False) as z:
             if str(z["key"]) != self.p.key():
                 raise InputError(f"{self.checkpoint}: checkpoint of other parameters; remove it or use --resim")
-            self.v, self.tlast = z["v"].copy(), z["tlast"].copy()
+            self.s = particle_state(self.p.particles, self.p.d)
+            self.s[...] = z["s"]
             self.a2s, self.Ts = list(z["a2s"]), list(z["Ts"])
-            t, self.gmax, self.p_acc, coll, att, exc, self.wall = z["scalars"]
+            t, self.F, self.gmax, self.p_acc, coll, att, exc, self.wall = z["scalars"]
             self.t, self.collisions, self.attempts, self.exceed = float(t), int(coll), int(att), int(exc)
             self.rng = np.random.Generator(np.random.PCG64())
             self.rng.bit_generator.state = json.loads(str(z["rng"]))
@@ -244,8 +260,8 @@ class Simulation:
             h = math.gamma(d / 2) / (2 * math.sqrt(math.pi) * math.gamma((d + 1) / 2))
             rate = n / 2 * solid_angle(d) * h * self.gmax
             k = max(1, int(n / self.p_acc))
-        t, coll, exc, gseen = self.k.exact_chunk(self.v, self.tlast, self.t, rate, k, self.st,
-                                                 p.alpha, self.gamma, self.xi2, p.model == "ihs", self.gmax)
+        t, self.F, coll, exc, gseen = self.k.exact_chunk(self.s, self.k.dims(d), self.t, self.F, rate, k, self.st,
+                                                         p.alpha, self.gamma, self.xi2, p.model == "ihs", self.gmax)
         self.collisions += coll
         self.attempts += k
         self.exceed += exc
@@ -253,16 +269,19 @@ class Simulation:
             self.p_acc = max(0.05, coll / k)
             if exc:
                 self.gmax = max(self.gmax, 1.1 * gseen)
-        self.t = t + self.k.exponential(self.st) / rate               # a random instant between attempts
+        dt = self.k.exponentials(self.st, 1)[0] / rate                 # a random instant between attempts
+        self.t = t + dt
+        self.F *= math.exp(-self.gamma * dt)
         return self._measure(sync=thermo)
 
     def _measure(self, sync):
         # moments at time t, conditional on the stored state (exact OU transition); for a state that
         # is already synchronized (split scheme) the same function with no elapsed time
         if sync:
-            T, m4 = self.k.conditional_moments(self.v, self.tlast, self.t, self.gamma, self.xi2)
+            T, m4 = self.k.conditional_moments(self.s, self.k.dims(self.p.d), self.t, self.F, self.gamma, self.xi2)
+            self.F = 1.0                                              # the clocks were rebased to t
         else:
-            T, m4 = self.k.conditional_moments(self.v, np.zeros(len(self.v)), 0.0, 0.0, 0.0)
+            T, m4 = self.k.conditional_moments(self.s, self.k.dims(self.p.d), 0.0, 1.0, 0.0, 0.0)
         d = self.p.d
         self.Ts.append(T)
         self.a2s.append(m4 / (d * (d + 2) * T * T) - 1)
