@@ -80,7 +80,8 @@ def test_collisions_conserve_momentum_and_dissipate_energy():
 
 def test_thermostat_chunking_and_clock_rebase_do_not_change_the_dynamics():
     """With drag and noise, one chunk of k attempts equals k chunks of one attempt, and rebasing the
-    drag clocks (G *= F, F = 1) between attempts changes nothing beyond rounding."""
+    drag clocks (G *= F, F = 1) between attempts changes nothing beyond rounding. The long chunk runs
+    to gamma t ~ 340, so F passes 1e-100 and the kernel rebases inside the loop too."""
     from imm_ns.dsmc.rng import seed_state
     rng = np.random.default_rng(5)
     for d in (2, 3):
@@ -88,7 +89,7 @@ def test_thermostat_chunking_and_clock_rebase_do_not_change_the_dynamics():
         s[:, :d] = rng.standard_normal((7, d))
         ref = s.copy()
         st = seed_state(23, 8)
-        k = 300
+        k = 3000
         t, F, *_ = kernel.exact_chunk(s, kernel.dims(d), 0.0, 1.0, 3.5, k, st.copy(), 0.7, 0.4, 0.9, False, 1.0)
         w, st1, t1, F1 = ref.copy(), st.copy(), 0.0, 1.0
         for i in range(k):
@@ -96,7 +97,8 @@ def test_thermostat_chunking_and_clock_rebase_do_not_change_the_dynamics():
             if i % 7 == 0:
                 kernel.rebase_clocks(w, F1)
                 F1 = 1.0
-        assert t1 == pytest.approx(t, rel=1e-12)
+        assert t1 == pytest.approx(t, rel=1e-12) and 0.4 * t > 300
+        assert F > 1e-100                                 # rebased inside the chunk
         np.testing.assert_allclose(w[:, :d], s[:, :d], rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(w[:, d] * F1, s[:, d] * F, rtol=1e-10)      # the same OU factors
         # the clock is the exact OU factor: G_p F = exp(-gamma (t - t_p)) <= 1
