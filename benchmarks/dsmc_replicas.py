@@ -1,12 +1,12 @@
 """Replica study (not a test): are the DSMC error bars right, and is there a bias below them?
 
 For each of the 12 IMM validation points (alpha in {0.2, 0.5, 0.8}, d in {2, 3}, xi*_s in {0.62, 1}),
-R independent runs (N = 10^4, 400 samples, seeds 5000...) give: the mean deviation from the exact
+R independent runs (N = 10^4, 1100 samples by default, seeds 5000...) give: the mean deviation from the exact
 (3.13) with its standard error (a bias test R^(1/2) times sharper than one run), the ratio of the
 spread of a2 between runs to the mean reported error (1 if the batch-means error is calibrated),
-and mean z^2 (1 expected, ~1.12 for a t-distribution with 19 degrees of freedom).
+and mean z^2 (1 expected, ~1.12 for a t-distribution with 19 degrees of freedom, plus (bias/error)^2).
 Writes figures/dsmc_replicas.csv and prints a markdown table.
-Run: python benchmarks/dsmc_replicas.py [--reps R] [--workers W]
+Run: python benchmarks/dsmc_replicas.py [--reps R] [--samples S] [--workers W]
 """
 import math
 import sys
@@ -17,23 +17,24 @@ import numpy as np
 from imm_ns.dsmc.simulate import SimParams, Simulation
 from imm_ns.records import atomic_write
 
-N, SAMPLES = 10_000, 400
+N = 10_000
 
 
 def one(args):
-    d, alpha, xi, seed = args
-    r = Simulation(SimParams("imm", d, alpha, xi, 0.5, 0.5, particles=N, seed=seed)).run(max_samples=SAMPLES)
+    d, alpha, xi, seed, samples = args
+    r = Simulation(SimParams("imm", d, alpha, xi, 0.5, 0.5, particles=N, seed=seed)).run(max_samples=samples)
     return r["a2"], r["a2_err"], r["a2_theory"]
 
 
 def main():
     reps = int(sys.argv[sys.argv.index("--reps") + 1]) if "--reps" in sys.argv else 60
     workers = int(sys.argv[sys.argv.index("--workers") + 1]) if "--workers" in sys.argv else 2
+    samples = int(sys.argv[sys.argv.index("--samples") + 1]) if "--samples" in sys.argv else 1100
     points = [(d, a, xi) for a in (0.2, 0.5, 0.8) for d in (2, 3) for xi in (0.62, 1.0)]
-    jobs = [(d, a, xi, 5000 + r) for (d, a, xi) in points for r in range(reps)]
+    jobs = [(d, a, xi, 5000 + r, samples) for (d, a, xi) in points for r in range(reps)]
     with ProcessPoolExecutor(workers) as ex:
         res = list(ex.map(one, jobs, chunksize=4))
-    print(f"IMM, N = {N}, {SAMPLES} samples per run, {reps} runs per point")
+    print(f"IMM, N = {N}, {samples} samples per run, {reps} runs per point")
     print("| d | alpha | xi*_s | mean a2 - (3.13) | +- | in sigma of the mean | spread / mean error | mean z^2 |")
     print("|---|---|---|---|---|---|---|---|")
     lines = ["d,alpha,xi,reps,bias,bias_err,spread,mean_err,mean_z2"]
@@ -48,7 +49,8 @@ def main():
         bias, bias_err, spread = a2.mean() - th, a2.std(ddof=1) / math.sqrt(reps), a2.std(ddof=1)
         print(f"| {d} | {a} | {xi} | {bias:+.1e} | {bias_err:.1e} | {bias / bias_err:+.2f} | "
               f"{spread / err.mean():.2f} | {np.mean(z**2):.2f} |")
-        lines.append(f"{d},{a!r},{xi!r},{reps},{bias!r},{bias_err!r},{spread!r},{err.mean()!r},{np.mean(z**2)!r}")
+        lines.append(",".join([str(d), repr(a), repr(xi), str(reps)] + [repr(float(x)) for x in (
+            bias, bias_err, spread, err.mean(), np.mean(z**2))]))
     allz = np.array(allz)
     print(f"all {len(allz)} runs: mean z^2 = {np.mean(allz**2):.3f}; |z| > 2 in {np.mean(np.abs(allz) > 2):.3f} "
           f"of runs (t with 19 d.o.f.: 0.060; normal: 0.046)")

@@ -27,6 +27,18 @@ def test_accuracy_quick(tmp_path):
     closed = [r for r in num if r["variant"] == "closed form"][0]
     assert float(closed["error"]) < 1e-15
     assert "What" not in r.output and "target std. error" in r.output
+    # every CSV row has the header's columns (method names with commas are quoted), plain numbers only
+    for name in ("accuracy_dsmc.csv", "accuracy_numerics.csv", "accuracy_parallel.csv"):
+        rows = list(csv.reader((tmp_path / name).open()))
+        assert all(len(row) == len(rows[0]) for row in rows), name
+        assert "np." not in (tmp_path / name).read_text(), name
+    # the plots are redrawn from the CSVs alone
+    (tmp_path / "accuracy_dsmc.png").unlink()
+    r = CliRunner().invoke(main, ["accuracy", "--replot", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "accuracy_dsmc.png").read_bytes()[:4] == b"\x89PNG"
+    r = CliRunner().invoke(main, ["accuracy", "--replot", "--out", str(tmp_path / "nothing")])
+    assert r.exit_code == 2 and "--replot: cannot read" in r.stderr
 
 
 def test_fit_and_prediction():

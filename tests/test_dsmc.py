@@ -22,7 +22,7 @@ def imm_runs():
     out = []
     for k, (a, d, xi) in enumerate(IMM_POINTS):
         sim = Simulation(SimParams("imm", d, a, xi, 0.5, 0.5, particles=10_000, seed=100 + k))
-        out.append(sim.run(max_samples=400))
+        out.append(sim.run(max_samples=1100))
     return out
 
 
@@ -43,7 +43,7 @@ def test_imm_agrees_with_eq_3_13(imm_runs):
 
 def test_ihs_against_b7():
     """No exact result for IHS: the difference from the first-Sonine (b7) is reported, and is small."""
-    r = Simulation(SimParams("ihs", 3, 0.5, 0.62, 0.5, particles=10_000, seed=7)).run(max_samples=400)
+    r = Simulation(SimParams("ihs", 3, 0.5, 0.62, 0.5, particles=10_000, seed=7)).run(max_samples=1100)
     assert abs(r["a2"] - float(ihs.kurtosis_steady(0.5, 3, 0.62))) < 5 * r["a2_err"] + 2e-3
     assert r["collisions"] / r["attempts"] > 0.15           # the majorant is not wastefully large
     assert r["xi_reached"] == pytest.approx(0.62, rel=2e-2)
@@ -134,6 +134,75 @@ def test_random_numbers():
         assert abs((e > c).mean() - p) < 4 * sqrt(p * (1 - p) / n) + 1 / n, c
 
 
+def test_index_stays_in_range_when_the_uniform_is_exactly_one():
+    """The largest 64-bit word gives U = 1.0 exactly (half-ulp rounding; found in review): the index
+    must still be below n (the compiled loop has no bounds check)."""
+    m = (1 << 64) - 1
+    r = (m * pow(9, -1, 1 << 64)) & m                 # xoshiro256** output = rotl(s1 * 5, 7) * 9
+    s1 = ((((r >> 7) | (r << 57)) & m) * pow(5, -1, 1 << 64)) & m
+    state = (np.uint64(1), np.uint64(s1), np.uint64(2), np.uint64(3))
+    assert int(kernel.next_u64(state)[0]) == m and kernel.uniform(state)[0] == 1.0
+    for n in (2, 3, 10, 10_000):
+        assert kernel.index(state, n)[0] == n - 1
+
+
+def test_kernel_against_a_plain_reference():
+    """One compiled chunk with drag and noise against a plain-Python replay of the same random
+    streams that advances each particle with exp(-gamma (t - t_p)) and expm1 from its own last event
+    time (the scheme of the previous version): the drag clocks, the lookahead of the pair indices
+    and the stack vectors change nothing but rounding. IMM and IHS, d = 2 and 3."""
+    from imm_ns.dsmc.rng import seed_state
+
+    def w(S):
+        return tuple(np.uint64(x) for x in S)
+
+    rng = np.random.default_rng(8)
+    for d in (2, 3):
+        for ihs_kernel in (False, True):
+            n, k, rate, alpha, gamma, xi2, gmax = 6, 400, 2.5, 0.6, 0.3, 0.8, 6.0
+            s = np.ones((n, d + 1))
+            s[:, :d] = rng.standard_normal((n, d))
+            v, tl, t = s[:, :d].copy(), np.zeros(n), 0.0
+            st = seed_state(31, 8)
+            S, Si = w(st[:4]), w(st[4:])
+            t_end, F, coll, *_ = kernel.exact_chunk(s, kernel.dims(d), 0.0, 1.0, rate, k, st, alpha, gamma, xi2,
+                                                    ihs_kernel, gmax)
+            u = np.empty(d)
+            done = 0
+            for _ in range(k):
+                x, S = kernel.exponential(w(S))
+                t += x / rate
+                i, j, Si = kernel._pair(w(Si), n)
+                z = np.empty(2 * d)
+                for c in range(2 * d):
+                    z[c], S = kernel.normal(w(S))
+                for p, zz in ((i, z[:d]), (j, z[d:])):
+                    e = np.exp(-gamma * (t - tl[p]))
+                    v[p] = v[p] * e + np.sqrt(-xi2 * np.expm1(-2 * gamma * (t - tl[p])) / (2 * gamma)) * zz
+                    tl[p] = t
+                g = v[i] - v[j]
+                if ihs_kernel:
+                    gn = np.sqrt(g @ g)
+                    acc, S = kernel.uniform(w(S))
+                    if acc * gmax >= gn:
+                        continue
+                    uu, S = kernel.uniform(w(S))
+                    x = np.sqrt(1 - uu ** (2 / (d - 1)))
+                    S = kernel.unit_vector(w(S), u, d)
+                    perp = u - (u @ g) * g / (g @ g)
+                    sig = x * g / gn + np.sqrt(max(0.0, 1 - x * x)) * perp / np.sqrt(perp @ perp)
+                else:
+                    S = kernel.unit_vector(w(S), u, d)
+                    sig = u.copy()
+                dv = 0.5 * (1 + alpha) * (sig @ g) * sig
+                v[i] -= dv
+                v[j] += dv
+                done += 1
+            assert done == coll > 0 and t == pytest.approx(t_end, rel=1e-13)
+            np.testing.assert_allclose(s[:, :d], v, rtol=1e-11, atol=1e-12)
+            np.testing.assert_allclose(s[:, d] * F, np.exp(-gamma * (t - tl)), rtol=1e-12)
+
+
 def test_momentum_does_not_drift():
     sim = Simulation(SimParams("imm", 3, 0.5, 1.0, 0.5, particles=2000, seed=5))
     sim.run(max_samples=300)
@@ -148,9 +217,9 @@ def test_only_the_physics_needed():
 
 
 def test_same_seed_same_numbers():
-    a = Simulation(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=11)).run(max_samples=250)
-    b = Simulation(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=11)).run(max_samples=250)
-    c = Simulation(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=12)).run(max_samples=250)
+    a = Simulation(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=11)).run(max_samples=1100)
+    b = Simulation(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=11)).run(max_samples=1100)
+    c = Simulation(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=12)).run(max_samples=1100)
     assert a["a2"] == b["a2"] and a["collisions"] == b["collisions"]
     assert a["a2"] != c["a2"]
 
@@ -158,11 +227,40 @@ def test_same_seed_same_numbers():
 def test_relaxation_is_detected():
     """MSER cuts a deliberate transient (a series that starts far off)."""
     rng = np.random.default_rng(0)
-    y = 0.02 + 1e-3 * rng.standard_normal(1000)
+    y = 0.02 + 1e-3 * rng.standard_normal(2000)
     y[:100] += 0.05 * np.exp(-np.arange(100) / 10)
-    est = estimate(y, np.ones(1000) + 1e-3 * rng.standard_normal(1000))
+    est = estimate(y, np.ones(2000) + 1e-3 * rng.standard_normal(2000))
     assert 20 <= est["relaxation_samples"] <= 150
+    assert 0 < est["a2_err"] < 1e-4
     assert est["a2"] == pytest.approx(0.02, abs=3 * est["a2_err"])
+
+
+def test_no_error_bar_from_short_batches():
+    """Batches shorter than MIN_BATCH samples underestimate the error (measured, docs/dsmc.md):
+    below MIN_TAIL post-relaxation samples a run has a mean but no error."""
+    from imm_ns.dsmc.simulate import MIN_TAIL
+    y = 0.02 + 1e-3 * np.random.default_rng(1).standard_normal(MIN_TAIL)
+    short = estimate(y, np.ones(MIN_TAIL))
+    assert short["samples"] < MIN_TAIL and short["a2_err"] == float("inf") and abs(short["a2"] - 0.02) < 1e-3
+    full = estimate(np.concatenate([y, y[:100]]), np.ones(MIN_TAIL + 100))
+    assert full["samples"] >= MIN_TAIL and np.isfinite(full["a2_err"]) and full["batch_samples"] >= 50
+
+
+def test_error_bars_are_calibrated_across_replicas():
+    """80 independent runs: the spread of a2 between them matches the mean reported error within
+    3.5 sigma of the ratio's own scatter (~0.08): a gross miscalibration fails; the 5 % level needs
+    the replica benchmark (benchmarks/dsmc_replicas.py: 0.98 over 200 runs of this setting)."""
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(2) as ex:
+        res = list(ex.map(_replica, range(80)))
+    a2, err = np.array([r[0] for r in res]), np.array([r[1] for r in res])
+    ratio = a2.std(ddof=1) / err.mean()
+    assert 0.72 < ratio < 1.28, ratio
+
+
+def _replica(seed):
+    r = Simulation(SimParams("imm", 3, 0.5, 0.62, 0.5, particles=2000, seed=900 + seed)).run(max_samples=1100)
+    return r["a2"], r["a2_err"]
 
 
 def test_killed_run_resumes_as_if_never_stopped(tmp_path):
@@ -192,19 +290,19 @@ def test_killed_run_resumes_as_if_never_stopped(tmp_path):
 def test_cache_makes_replotting_free(tmp_path, monkeypatch):
     from imm_ns.dsmc import sweep
     p = SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=1)
-    r1 = run_point(p, stopping_rule(samples=250), tmp_path)
+    r1 = run_point(p, stopping_rule(samples=1100), tmp_path)
     monkeypatch.setattr(sweep, "Simulation", None)     # a second call must not simulate
-    r2 = run_points([p], stopping_rule(samples=250), tmp_path)[0]
+    r2 = run_points([p], stopping_rule(samples=1100), tmp_path)[0]
     assert r1 == json.loads(json.dumps(r2)) or r1["a2"] == r2["a2"]
     # a different parameter is a different key
-    assert run_points([SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=2)], stopping_rule(samples=250),
+    assert run_points([SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=2)], stopping_rule(samples=1100),
                       tmp_path, only_cached=True) == [None]
 
 
 def test_parallel_sweep_matches_serial(tmp_path):
     pts = [SimParams("imm", 2, a, 1.0, particles=1000, seed=3) for a in (0.3, 0.7)]
-    par = run_points(pts, stopping_rule(samples=250), tmp_path / "par", workers=2)
-    ser = [run_point(p, stopping_rule(samples=250), tmp_path / "ser") for p in pts]
+    par = run_points(pts, stopping_rule(samples=1100), tmp_path / "par", workers=2)
+    ser = [run_point(p, stopping_rule(samples=1100), tmp_path / "ser") for p in pts]
     assert [r["a2"] for r in par] == [r["a2"] for r in ser]
 
 
@@ -212,8 +310,8 @@ def test_dask_local_cluster(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     pts = [SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=9)]
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
-        r = run_points(pts, stopping_rule(samples=250), tmp_path / "dask", scheduler=cl.scheduler_address)
-    assert r[0]["a2"] == run_point(pts[0], stopping_rule(samples=250), tmp_path / "local")["a2"]
+        r = run_points(pts, stopping_rule(samples=1100), tmp_path / "dask", scheduler=cl.scheduler_address)
+    assert r[0]["a2"] == run_point(pts[0], stopping_rule(samples=1100), tmp_path / "local")["a2"]
 
 
 @pytest.mark.parametrize("stop", [215, 217, 233])

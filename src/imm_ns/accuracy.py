@@ -11,6 +11,8 @@ Every measurement is made in the run; the fit SE = c / sqrt(collisions) is saved
 """
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 import time
@@ -45,18 +47,18 @@ def dsmc_study(quick):
     runs = []
     alphas = (0.5,) if quick else (0.2, 0.5, 0.8)
     for a in alphas:
-        for n, samples, every in (((10_000, 400, 50),) if quick else ((10_000, 3000, 100), (100_000, 600, 50))):
+        for n, samples, every in (((5_000, 1400, 100),) if quick else ((10_000, 3000, 100), (100_000, 1500, 100))):
             runs.append(("imm", "exact", n, a, _curve(SimParams("imm", 3, a, 0.62, 0.5, 0.5, n, seed=7), samples, every)))
-        n, samples = (10_000, 260) if quick else (10_000, 600)
+        n, samples = (5_000, 1300) if quick else (10_000, 1500)
         runs.append(("imm", "split dt=0.1", n, a,
                      _curve(SimParams("imm", 3, a, 0.62, 0.5, 0.5, n, seed=7, scheme="split", dt=0.1), samples,
-                            samples // 6)))
+                            100)))
         if not quick:
             runs.append(("ihs", "exact", 100_000, a, _curve(SimParams("ihs", 3, a, 0.62, 0.5, 0.5, 100_000, seed=8),
-                                                            600, 50)))
+                                                            1500, 100)))
     if not quick:
         runs.append(("ihs", "exact", 10_000, 0.5, _curve(SimParams("ihs", 3, 0.5, 0.62, 0.5, 0.5, 10_000, seed=9),
-                                                         1500, 100)))
+                                                         3000, 200)))
 
     return runs
 
@@ -166,20 +168,50 @@ def write_outputs(out, runs, num, par, fits):
     lines = ["model,scheme,particles,alpha,samples,collisions,cpu_s,wall_s,a2,a2_err,abs_err,a2_theory"]
     for model, scheme, n, a, rows in runs:
         for r in rows:
-            lines.append(f"{model},{scheme},{n},{a!r}," + ",".join(repr(r[k]) for k in
-                         ("samples", "collisions", "cpu_s", "wall_s", "a2", "a2_err", "abs_err", "a2_theory")))
+            lines.append(f"{model},{scheme},{n},{float(a)!r}," + ",".join(repr(float(r[k])) if k not in (
+                "samples", "collisions") else str(int(r[k])) for k in
+                ("samples", "collisions", "cpu_s", "wall_s", "a2", "a2_err", "abs_err", "a2_theory")))
     atomic_write(out / "accuracy_dsmc.csv", "\n".join(lines) + "\n")
-    atomic_write(out / "accuracy_numerics.csv", "method,variant,tolerance,error,seconds\n" +
-                 "".join(f"{m},{v},{t!r},{e!r},{s!r}\n" for m, v, t, e, s in num))
-    atomic_write(out / "accuracy_parallel.csv", "workers,wall_s\n" + "".join(f"{w},{t!r}\n" for w, t in par))
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")          # method names contain commas: quoted
+    w.writerow(["method", "variant", "tolerance", "error", "seconds"])
+    w.writerows([m, v, repr(float(t)), repr(float(e)), repr(float(s))] for m, v, t, e, s in num)
+    atomic_write(out / "accuracy_numerics.csv", buf.getvalue())
+    atomic_write(out / "accuracy_parallel.csv", "workers,wall_s\n" + "".join(f"{w},{float(t)!r}\n" for w, t in par))
     _plot_dsmc(out, runs)
     _plot_numerics(out, num)
+
+
+def read_outputs(out):
+    """(runs, num) back from accuracy_dsmc.csv and accuracy_numerics.csv: the plots need nothing else."""
+    out = Path(out)
+    groups = {}
+    with open(out / "accuracy_dsmc.csv", newline="") as f:
+        for r in csv.DictReader(f):
+            key = (r["model"], r["scheme"], int(r["particles"]), float(r["alpha"]))
+            groups.setdefault(key, []).append({k: (int(r[k]) if k in ("samples", "collisions") else float(r[k]))
+                                               for k in ("samples", "collisions", "cpu_s", "wall_s", "a2", "a2_err",
+                                                         "abs_err", "a2_theory")})
+    with open(out / "accuracy_numerics.csv", newline="") as f:
+        num = [(r["method"], r["variant"], float(r["tolerance"]), float(r["error"]), float(r["seconds"]))
+               for r in csv.DictReader(f)]
+    return [(*k, rows) for k, rows in groups.items()], num
+
+
+def replot(out="figures"):
+    """Redraw accuracy_dsmc.png and accuracy_numerics.png from their CSVs (no measurement)."""
+    runs, num = read_outputs(out)
+    _plot_dsmc(Path(out), runs)
+    _plot_numerics(Path(out), num)
+    return f"redrew {Path(out) / 'accuracy_dsmc.png'}, {Path(out) / 'accuracy_numerics.png'} from their CSVs\n"
 
 
 def _plot_dsmc(out, runs):
     from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+
+    from matplotlib.ticker import NullFormatter
 
     from .draw import RC
     alphas = sorted({a for m, _, _, a, _ in runs})
@@ -211,6 +243,7 @@ def _plot_dsmc(out, runs):
                     ts = np.geomspace(t0, ax.get_xlim()[1], 10)
                     ax.loglog(ts, e0 * np.sqrt(t0 / ts), "k:", lw=0.8, label=r"$\propto t^{-1/2}$")
                 ax.set_xlabel(tlabel)
+                ax.xaxis.set_minor_formatter(NullFormatter())     # less than a decade: minor labels overlap
                 ax.set_ylabel(r"error of $a_{2,\mathrm{s}}$")
                 ax.set_title(rf"$\alpha={a}$, $d=3$, $\xi^*_\mathrm{{s}}=0.62$", fontsize=9)
         handles, labels = axes[0, len(alphas) // 2].get_legend_handles_labels()

@@ -240,14 +240,17 @@ def dsmc_agreement(cache=None):
         k = np.isfinite(y)
         z = (y[k] - th[k]) / e[k]
         worst = int(np.argmax(np.abs(z)))
-        ok &= bool(np.all(np.abs(z) < 2) if model == "imm" else np.all(np.abs(y[k] - th[k]) < 5e-4))
+        # IMM: (3.13) is exact, so z ~ N(0, 1): every |z| < 3 and mean z^2 < 2.2 (the rule of the CI test;
+        # "|z| < 2 at every point" would fail 35 % of the time over 9 points for a perfect simulation)
+        ok &= bool(np.all(np.abs(z) < 3) and np.mean(z**2) < 2.2 if model == "imm"
+                   else np.all(np.abs(y[k] - th[k]) < 5e-4))
         parts.append(f"{model.upper()}: {int(k.sum())} points, max |DSMC - theory| = {np.abs(y[k] - th[k]).max():.2g} "
-                     f"({np.abs(z).max():.2f} sigma, at alpha = {a[k][worst]:g})")
+                     f"({np.abs(z).max():.2f} sigma, at alpha = {a[k][worst]:g}), mean z^2 = {np.mean(z**2):.2f}")
     return Claim("C13", "Sec. III, Fig. 1 text",
                  "the simulation data show excellent agreement with (3.13) for IMM and with the first Sonine (b7) "
                  "for IHS, even for quite small alpha",
-                 "Fig. 1's DSMC (N = 10^5, error ~1e-4): IMM within 2 sigma of (3.13) at every point; IHS within "
-                 "5e-4 of (b7)", "; ".join(parts), ok)
+                 "Fig. 1's DSMC (N = 10^5, error ~5e-5): IMM consistent with (3.13) (every |z| < 3, mean z^2 < 2.2); "
+                 "IHS within 5e-4 of (b7)", "; ".join(parts), ok)
 
 
 def ledger():

@@ -253,10 +253,17 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
 @main.command()
 @click.option("--quick", is_flag=True, help="A smoke test in well under a minute (small N, one alpha).")
 @click.option("--out", "out", default="figures", show_default=True, help="Output folder.")
-def accuracy(quick, out):
+@click.option("--replot", is_flag=True, help="Only redraw the PNGs from the CSVs already in --out (no measurement).")
+def accuracy(quick, out, replot):
     """Measure error against cost for every numerical method: accuracy_*.png/.csv and a table."""
-    from .accuracy import run_study
-    click.echo(run_study(out, quick), nl=False)
+    from . import accuracy as study
+    if replot:
+        try:
+            click.echo(study.replot(out), nl=False)
+        except (OSError, KeyError, ValueError) as exc:
+            raise InputError(f"--replot: cannot read the study's CSVs in {out}: {exc}") from None
+        return
+    click.echo(study.run_study(out, quick), nl=False)
 
 
 if __name__ == "__main__":

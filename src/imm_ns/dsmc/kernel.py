@@ -124,16 +124,18 @@ def next_u64(S):
 
 @njit(cache=True, inline="always")
 def uniform(S):
-    """U in (0, 1): the top 53 bits, offset by half an ulp (never 0, so log is safe)."""
+    """U in (0, 1]: the top 53 bits, offset by half an ulp (never 0, so log is safe; exactly 1.0 with
+    probability 2^-53, where the half ulp rounds up — harmless everywhere but in ``index``)."""
     u, S = next_u64(S)
     return (float(u >> uint64(11)) + 0.5) * (1.0 / 9007199254740992.0), S
 
 
 @njit(cache=True, inline="always")
 def index(S, n):
-    """Uniform integer in [0, n) (bias below n / 2^53)."""
+    """Uniform integer in [0, n) (bias below n / 2^53); clamped, because U can be exactly 1.0 (found in
+    review: an out-of-bounds particle once in ~10^16 draws, with no bounds check to catch it)."""
     u, S = uniform(S)
-    return int(u * n), S
+    return min(int(u * n), n - 1), S
 
 
 @njit(cache=True, inline="always")

@@ -15,8 +15,11 @@ moved and no random number is drawn: an unbiased, lower-variance estimate); the 
 removed first (the thermostat's noise would otherwise let the total momentum random-walk).
 T = <v^2>/d and a2 = <v^4>/(d(d+2)T^2) - 1 are recorded.
 The relaxation is cut by MSER-5 (not guessed); the standard error comes from batch means over
-20 batches, which accounts for time correlation once the batches are longer than it (checked:
-the integrated autocorrelation time is reported).
+20 batches of at least 50 samples each, which accounts for time correlation once the batches are
+longer than it. Measured (benchmarks/dsmc_replicas.py): besides a lag-1 correlation of ~0.05, the
+a2 series has a weak tail of correlations that brings the effective correlation time to ~1.3
+samples; batches of 10-20 samples underestimated the error by 5-10 %, batches of 100 do not.
+Below 1000 post-relaxation samples a run reports its mean but no error (inf).
 """
 from __future__ import annotations
 
@@ -35,10 +38,11 @@ from ..errors import InputError
 from ..state import THRESHOLD, check_model
 from .rng import seed_state
 
-SIM_VERSION = "4"
+SIM_VERSION = "5"
 SCHEMES = ("exact", "split")
 BATCHES = 20
-MIN_TAIL = 200
+MIN_BATCH = 50                   # samples per batch at least: shorter batches miss a weak, long correlation tail
+MIN_TAIL = BATCHES * MIN_BATCH
 
 
 @dataclass(frozen=True)
@@ -163,8 +167,10 @@ def estimate(a2, T):
     n = len(tail_a)
     out = {"relaxation_samples": int(cut), "samples": int(n), "a2": float("nan"), "a2_err": float("inf"),
            "T": float("nan"), "T_err": float("inf"), "tau_int": float("nan")}
+    if n:
+        out.update(a2=float(tail_a.mean()), T=float(tail_t.mean()))
     if n < MIN_TAIL:
-        return out
+        return out                                # a mean, but no error estimate yet
     size = n // BATCHES
     ba = tail_a[n - size * BATCHES:].reshape(BATCHES, size).mean(axis=1)
     bt = tail_t[n - size * BATCHES:].reshape(BATCHES, size).mean(axis=1)
