@@ -216,23 +216,26 @@ def unit_vector(S, out, d):
 # Array-in, array-out versions (tests, benchmarks, the driver): ``st`` is a 4-word state array.
 
 @njit(cache=True)
+def _variates(st, n, expo):
+    S = load(st, 0)
+    out = np.empty(n)
+    for i in range(n):
+        if expo:
+            out[i], S = exponential(S)
+        else:
+            out[i], S = normal(S)
+    store(st, 0, S)
+    return out
+
+
 def normals(st, n):
-    S = load(st, 0)
-    out = np.empty(n)
-    for i in range(n):
-        out[i], S = normal(S)
-    store(st, 0, S)
-    return out
+    """n standard normals from the 4-word state ``st`` (advanced in place)."""
+    return _variates(st, n, False)
 
 
-@njit(cache=True)
 def exponentials(st, n):
-    S = load(st, 0)
-    out = np.empty(n)
-    for i in range(n):
-        out[i], S = exponential(S)
-    store(st, 0, S)
-    return out
+    """n standard exponentials from the 4-word state ``st`` (advanced in place)."""
+    return _variates(st, n, True)
 
 
 @njit(cache=True)

@@ -18,60 +18,39 @@ _M = 2.0**55
 _R = 3.442619855899
 
 
-def _tables():
-    kn = np.zeros(128)
-    wn = np.zeros(128)
-    fn = np.zeros(128)
-    dn = tn = _R
-    vn = 9.91256303526217e-3
-    q = vn / math.exp(-0.5 * dn * dn)
-    kn[0] = (dn / q) * _M
-    kn[1] = 0.0
-    wn[0] = q / _M
-    wn[127] = dn / _M
-    fn[0] = 1.0
-    fn[127] = math.exp(-0.5 * dn * dn)
-    for i in range(126, 0, -1):
-        dn = math.sqrt(-2.0 * math.log(vn / dn + math.exp(-0.5 * dn * dn)))
-        kn[i + 1] = (dn / tn) * _M
-        tn = dn
-        fn[i] = math.exp(-0.5 * dn * dn)
-        wn[i] = dn / _M
-    return kn, wn, fn
+def _ziggurat(layers, r, v, f, finv, m):
+    """Marsaglia & Tsang (2000) ziggurat tables (k, w, f) for a decreasing density f with inverse finv:
+    ``layers`` layers of area v, base strip from r, values scaled to integers below m."""
+    kt = np.zeros(layers)
+    wt = np.zeros(layers)
+    ft = np.zeros(layers)
+    x = xt = r
+    q = v / f(x)
+    kt[0] = (x / q) * m
+    kt[1] = 0.0
+    wt[0] = q / m
+    wt[-1] = x / m
+    ft[0] = 1.0
+    ft[-1] = f(x)
+    for i in range(layers - 2, 0, -1):
+        x = finv(v / x + f(x))
+        kt[i + 1] = (x / xt) * m
+        xt = x
+        ft[i] = f(x)
+        wt[i] = x / m
+    return kt, wt, ft
 
 
-KN, WN, FN = _tables()
+# normals: 128 layers, values in [-2^55, 2^55)
+KN, WN, FN = _ziggurat(128, _R, 9.91256303526217e-3, lambda x: math.exp(-0.5 * x * x),
+                       lambda y: math.sqrt(-2.0 * math.log(y)), _M)
 # |hz| < KN[i] for an integer hz is |hz| < ceil(KN[i]): an integer table, compared without a conversion
 KNI = np.ceil(KN).astype(np.int64)
 
-_ME = 2.0**53
 RE = 7.697117470131487          # start of the exponential's tail
-
-
-def _exp_tables():
-    """Marsaglia & Tsang (2000) tables of the 256-layer exponential ziggurat, for 53-bit values."""
-    ke = np.zeros(256)
-    we = np.zeros(256)
-    fe = np.zeros(256)
-    de = te = RE
-    ve = 3.949659822581572e-3
-    q = ve / math.exp(-de)
-    ke[0] = (de / q) * _ME
-    ke[1] = 0.0
-    we[0] = q / _ME
-    we[255] = de / _ME
-    fe[0] = 1.0
-    fe[255] = math.exp(-de)
-    for i in range(254, 0, -1):
-        de = -math.log(ve / de + math.exp(-de))
-        ke[i + 1] = (de / te) * _ME
-        te = de
-        fe[i] = math.exp(-de)
-        we[i] = de / _ME
-    return np.ceil(ke).astype(np.int64), we, fe
-
-
-KE, WE, FE = _exp_tables()
+# exponentials: 256 layers, values in [0, 2^53); k as integers (ceil), compared without a conversion
+KE, WE, FE = _ziggurat(256, RE, 3.949659822581572e-3, lambda x: math.exp(-x), lambda y: -math.log(y), 2.0**53)
+KE = np.ceil(KE).astype(np.int64)
 
 
 def seed_state(seed, words=4):
