@@ -157,50 +157,51 @@ def test_kernel_against_a_plain_reference():
         return tuple(np.uint64(x) for x in S)
 
     rng = np.random.default_rng(8)
-    for d in (2, 3):
-        for ihs_kernel in (False, True):
-            n, k, rate, alpha, gamma, xi2, gmax = 6, 400, 2.5, 0.6, 0.3, 0.8, 6.0
-            s = np.ones((n, d + 1))
-            s[:, :d] = rng.standard_normal((n, d))
-            v, tl, t = s[:, :d].copy(), np.zeros(n), 0.0
-            st = seed_state(31, 8)
-            S, Si = w(st[:4]), w(st[4:])
-            t_end, F, coll, *_ = kernel.exact_chunk(s, kernel.dims(d), 0.0, 1.0, rate, k, st, alpha, gamma, xi2,
-                                                    ihs_kernel, gmax)
-            u = np.empty(d)
-            done = 0
-            for _ in range(k):
-                x, S = kernel.exponential(w(S))
-                t += x / rate
-                i, j, Si = kernel._pair(w(Si), n)
-                z = np.empty(2 * d)
-                for c in range(2 * d):
-                    z[c], S = kernel.normal(w(S))
-                for p, zz in ((i, z[:d]), (j, z[d:])):
-                    e = np.exp(-gamma * (t - tl[p]))
-                    v[p] = v[p] * e + np.sqrt(-xi2 * np.expm1(-2 * gamma * (t - tl[p])) / (2 * gamma)) * zz
-                    tl[p] = t
-                g = v[i] - v[j]
-                if ihs_kernel:
-                    gn = np.sqrt(g @ g)
-                    acc, S = kernel.uniform(w(S))
-                    if acc * gmax >= gn:
-                        continue
-                    uu, S = kernel.uniform(w(S))
-                    x = np.sqrt(1 - uu ** (2 / (d - 1)))
-                    S = kernel.unit_vector(w(S), u, d)
-                    perp = u - (u @ g) * g / (g @ g)
-                    sig = x * g / gn + np.sqrt(max(0.0, 1 - x * x)) * perp / np.sqrt(perp @ perp)
-                else:
-                    S = kernel.unit_vector(w(S), u, d)
-                    sig = u.copy()
-                dv = 0.5 * (1 + alpha) * (sig @ g) * sig
-                v[i] -= dv
-                v[j] += dv
-                done += 1
-            assert done == coll > 0 and t == pytest.approx(t_end, rel=1e-13)
-            np.testing.assert_allclose(s[:, :d], v, rtol=1e-11, atol=1e-12)
-            np.testing.assert_allclose(s[:, d] * F, np.exp(-gamma * (t - tl)), rtol=1e-12)
+    # rate 2.5: gamma dt ~ 0.1, F advanced by math.exp; rate 2000: gamma dt ~ 1e-4, by the Taylor series
+    for d, ihs_kernel, rate in ((2, False, 2.5), (3, False, 2.5), (2, True, 2.5), (3, True, 2.5), (3, False, 2000.0),
+                                (3, True, 2000.0)):
+        n, k, alpha, gamma, xi2, gmax = 6, 400, 0.6, 0.3, 0.8, 6.0
+        s = np.ones((n, d + 1))
+        s[:, :d] = rng.standard_normal((n, d))
+        v, tl, t = s[:, :d].copy(), np.zeros(n), 0.0
+        st = seed_state(31, 8)
+        S, Si = w(st[:4]), w(st[4:])
+        t_end, F, coll, *_ = kernel.exact_chunk(s, kernel.dims(d), 0.0, 1.0, rate, k, st, alpha, gamma, xi2,
+                                                ihs_kernel, gmax)
+        u = np.empty(d)
+        done = 0
+        for _ in range(k):
+            x, S = kernel.exponential(w(S))
+            t += x / rate
+            i, j, Si = kernel._pair(w(Si), n)
+            z = np.empty(2 * d)
+            for c in range(2 * d):
+                z[c], S = kernel.normal(w(S))
+            for p, zz in ((i, z[:d]), (j, z[d:])):
+                e = np.exp(-gamma * (t - tl[p]))
+                v[p] = v[p] * e + np.sqrt(-xi2 * np.expm1(-2 * gamma * (t - tl[p])) / (2 * gamma)) * zz
+                tl[p] = t
+            g = v[i] - v[j]
+            if ihs_kernel:
+                gn = np.sqrt(g @ g)
+                acc, S = kernel.uniform(w(S))
+                if acc * gmax >= gn:
+                    continue
+                uu, S = kernel.uniform(w(S))
+                x = np.sqrt(1 - uu ** (2 / (d - 1)))
+                S = kernel.unit_vector(w(S), u, d)
+                perp = u - (u @ g) * g / (g @ g)
+                sig = x * g / gn + np.sqrt(max(0.0, 1 - x * x)) * perp / np.sqrt(perp @ perp)
+            else:
+                S = kernel.unit_vector(w(S), u, d)
+                sig = u.copy()
+            dv = 0.5 * (1 + alpha) * (sig @ g) * sig
+            v[i] -= dv
+            v[j] += dv
+            done += 1
+        assert done == coll > 0 and t == pytest.approx(t_end, rel=1e-13)
+        np.testing.assert_allclose(s[:, :d], v, rtol=1e-11, atol=1e-12)
+        np.testing.assert_allclose(s[:, d] * F, np.exp(-gamma * (t - tl)), rtol=1e-12)
 
 
 def test_momentum_does_not_drift():
