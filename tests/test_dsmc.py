@@ -325,3 +325,20 @@ def test_resume_with_accuracy_stop_is_exact(tmp_path, stop):
     assert Simulation(p, checkpoint=ck).run(accuracy=1.2e-3, stop_after_chunks=stop) is None or stop > ref["total_samples"]
     res = Simulation(p, checkpoint=ck).run(accuracy=1.2e-3)
     assert (res["a2"], res["total_samples"]) == (ref["a2"], ref["total_samples"])
+
+
+def test_simulate_too_short_for_an_error_bar(tmp_path):
+    """Below MIN_TAIL samples: the text says so (no '+- inf', no sigma), and the JSON stays strict (null)."""
+    from click.testing import CliRunner
+
+    from imm_ns.cli import main
+    args = ["simulate", "--model", "imm", "--particles", "1000", "--samples", "300", "--cache", str(tmp_path)]
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 0, r.output
+    assert "no error bar: " in r.output and "1000 needed" in r.output and "inf" not in r.output
+    r = CliRunner().invoke(main, args + ["--format", "json"])
+
+    def reject(token):
+        raise ValueError(f"non-JSON token {token}")
+    out = json.loads(r.stdout, parse_constant=reject)
+    assert out["a2_err"] is None and out["samples"] < 1000 and isinstance(out["a2"], float)

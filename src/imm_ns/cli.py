@@ -210,7 +210,9 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
     """DSMC of the homogeneous driven Boltzmann equation at one point; prints a2 +- error and the theory."""
     import json as _json
 
-    from .dsmc.simulate import SimParams, check_sim_params
+    import math
+
+    from .dsmc.simulate import MIN_TAIL, SimParams, check_sim_params
     from .dsmc.sweep import run_point, stopping_rule
     from .state import as_number, check_params
     if fmt not in ("text", "json"):
@@ -237,15 +239,23 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
                    f"{predicted[1] / r['wall_s']:.2f}", err=True)
     if sys.stderr.isatty():
         click.echo("", err=True)
-    if fmt == "json":
-        click.echo(_json.dumps(r, indent=1, sort_keys=True, default=str))
+    if fmt == "json":               # strict JSON: a missing error (too few samples) or tau_int is null
+        clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()}
+        click.echo(_json.dumps(clean, indent=1, sort_keys=True, default=str, allow_nan=False))
         return 0
-    z = (r["a2"] - r["a2_theory"]) / r["a2_err"] if r["a2_err"] > 0 else float("nan")
+    theory = f"theory ({'3.13' if model == 'imm' else 'b7'}) {r['a2_theory']:.6f}"
+    if math.isfinite(r["a2_err"]):
+        a2_line = (f"a2 = {r['a2']:.6f} +- {r['a2_err']:.2e}   {theory}   difference "
+                   f"{(r['a2'] - r['a2_theory']) / r['a2_err']:+.2f} sigma")
+        t_line = f"T_s = {r['T']:.6f} +- {r['T_err']:.1e}"
+    else:
+        a2_line = (f"a2 = {r['a2']:.6f} (no error bar: {r['samples']} samples after relaxation, {MIN_TAIL} needed)"
+                   f"   {theory}")
+        t_line = f"T_s = {r['T']:.6f}"
     click.echo(f"{model.upper()} d={p.d} alpha={params.alpha:g} xi*_s target {r['xi_target']:.6g}, reached "
                f"{r['xi_reached']:.6g}; N = {params.particles}, seed {params.seed}, scheme {scheme}\n"
-               f"a2 = {r['a2']:.6f} +- {r['a2_err']:.2e}   theory ({'3.13' if model == 'imm' else 'b7'}) "
-               f"{r['a2_theory']:.6f}   difference {z:+.2f} sigma\n"
-               f"T_s = {r['T']:.6f} +- {r['T_err']:.1e}; {r['samples']} samples after a relaxation of "
+               f"{a2_line}\n"
+               f"{t_line}; {r['samples']} samples after a relaxation of "
                f"{r['relaxation_samples']}; tau_int {r['tau_int']:.2f} samples; {r['collisions']:.3e} collisions; "
                f"{r['wall_s']:.1f} s")
 
