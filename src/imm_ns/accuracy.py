@@ -47,7 +47,10 @@ def dsmc_study(quick):
     runs = []
     alphas = (0.5,) if quick else (0.2, 0.5, 0.8)
     for a in alphas:
-        for n, samples, every in (((5_000, 1400, 100),) if quick else ((10_000, 3000, 100), (100_000, 1500, 100))):
+        sizes = ((5_000, 1400, 100),) if quick else ((10_000, 3000, 100), (100_000, 1500, 100))
+        if a == 0.5 and not quick:
+            sizes += ((1_000_000, 1100, 50),)             # the large-N end: 10^9 collisions, about a minute
+        for n, samples, every in sizes:
             runs.append(("imm", "exact", n, a, _curve(SimParams("imm", 3, a, 0.62, 0.5, 0.5, n, seed=7), samples, every)))
         n, samples = (5_000, 1300) if quick else (10_000, 1500)
         runs.append(("imm", "split dt=0.1", n, a,
