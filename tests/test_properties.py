@@ -1,5 +1,6 @@
 """Property tests (hypothesis) over random valid parameters."""
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -52,7 +53,8 @@ def _imm_condition(a, d, q, xi):
                float(condition(n21, xi / 2, -(q + 1.5) * z)))
 
 
-@settings(max_examples=150, deadline=None)
+@pytest.mark.filterwarnings("ignore::imm_ns.numerics.PoleWarning")   # expected where a draw lands on a pole;
+@settings(max_examples=150, deadline=None)                           # the warning itself: test_stability.py
 @given(model=st.sampled_from(["imm", "ihs"]), a=st.floats(0.0, 1.0), d=st.integers(2, 8),
        q=st.floats(0.0, 3.0), xi_over=st.floats(0.0, 1e3), threshold=st.booleans())
 def test_float_against_mpmath(model, a, d, q, xi_over, threshold):
