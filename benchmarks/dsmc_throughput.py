@@ -21,7 +21,10 @@ def rng_floor(sim, chunks, accepted):
 
 
 def main():
-    quick = "--quick" in sys.argv
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="N = 10^5 only (about 10 s)")
+    quick = ap.parse_args().quick
     sizes = (10**5,) if quick else (10**5, 10**6)
     print("| model | N | collisions/s | accepted fraction | random numbers alone, per collision | ratio to floor |")
     print("|---|---|---|---|---|---|")

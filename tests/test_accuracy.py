@@ -45,8 +45,11 @@ def test_fit_and_prediction():
     rows = [{"a2_err": 0.3 / np.sqrt(c), "collisions": c, "wall_s": c * 2e-7} for c in (1e6, 2e6, 4e6, 8e6)]
     fits = fit([("imm", "exact", 10_000, 0.5, rows)])
     assert abs(fits["imm,10000"]["c"] - 0.3) < 1e-12
-    coll, sec, key = predict("imm", 10_000, 1e-4, fits)
-    assert abs(coll - 9e6) < 1 and abs(sec - 1.8) < 1e-9 and key == "imm,10000"
+    coll, sec, key = predict("imm", 10_000, 5e-5, fits)
+    assert abs(coll - 3.6e7) < 1 and abs(sec - 7.2) < 1e-9 and key == "imm,10000"
+    # never below the minimum run: 1000 samples after a short relaxation, about N collisions each
+    coll, sec, key = predict("imm", 10_000, 1e-3, fits)
+    assert coll == 1005 * 10_000 and abs(sec - 1005 * 10_000 * 2e-7) < 1e-9
     # the committed fit of the full study exists and predicts a finite time
     fits = json.loads(FIT_FILE.read_text())
     assert {"imm,10000", "imm,100000"} <= set(fits)

@@ -342,3 +342,19 @@ def test_simulate_too_short_for_an_error_bar(tmp_path):
         raise ValueError(f"non-JSON token {token}")
     out = json.loads(r.stdout, parse_constant=reject)
     assert out["a2_err"] is None and out["samples"] < 1000 and isinstance(out["a2"], float)
+
+
+def test_simulate_rejects_bad_samples_and_marks_cached_results(tmp_path):
+    from click.testing import CliRunner
+
+    from imm_ns.cli import main
+    for bad in ("0", "-3", "2.5"):
+        r = CliRunner().invoke(main, ["simulate", "--samples", bad, "--cache", str(tmp_path)])
+        assert r.exit_code == 2 and "--samples" in r.stderr and "\n" not in r.stderr.strip(), (bad, r.stderr)
+    args = ["simulate", "--particles", "500", "--samples", "50", "--cache", str(tmp_path), "--format", "json"]
+    first = CliRunner().invoke(main, args)
+    again = CliRunner().invoke(main, args)
+    assert json.loads(first.stdout)["cached"] is False and "cached result" not in first.stderr
+    assert json.loads(again.stdout)["cached"] is True and "cached result" in again.stderr
+    r = CliRunner().invoke(main, ["simulate", "--xi", "0.01", "--cache", str(tmp_path)])
+    assert r.exit_code == 2 and "allowed: xi*_s >=" in r.stderr

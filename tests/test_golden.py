@@ -54,3 +54,18 @@ def test_golden_files_have_full_precision_and_metadata():
     text = (GOLDEN / "fig4.csv").read_text().splitlines()
     assert text[0].startswith("# imm-ns ")
     assert np.all(np.isfinite(cols["kappa_ratio_imm_d3"]))
+
+
+def test_fig1_says_when_its_error_bars_hide_under_the_symbols():
+    """Fig. 1's DSMC errors (~5e-5) are below a pixel: the PNG says so, and does not once they are visible."""
+    from imm_ns.draw import render
+    from imm_ns.scene import load_builtin
+    cols, _ = read_csv(GOLDEN / "fig1.csv")
+    scene = load_builtin("fig1")
+
+    def notes(columns):
+        fig = render(scene, columns)
+        return [t.get_text() for ax in fig.axes for t in ax.texts if "error bars" in t.get_text()]
+    assert notes(cols) == ["DSMC error bars are smaller\nthan the symbols"]
+    big = {k: (np.asarray(v) * 100 if k.endswith("_err") else v) for k, v in cols.items()}
+    assert notes(big) == []

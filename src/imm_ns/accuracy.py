@@ -156,13 +156,16 @@ def fit(runs):
 
 
 def predict(model, particles, accuracy, fits=None):
-    """(collisions, seconds) expected for a standard error ``accuracy`` from the study's fit; None if unknown."""
+    """(collisions, seconds, fit key) expected for a standard error ``accuracy`` from the study's fit
+    SE = c/sqrt(collisions) of the nearest N, and never fewer than the minimum run (MIN_TAIL samples
+    after a short relaxation, about N collisions each); None if no fit is known."""
+    from .dsmc.simulate import MIN_TAIL
     fits = fits if fits is not None else (json.loads(FIT_FILE.read_text()) if FIT_FILE.is_file() else {})
     keys = [k for k in fits if k.startswith(model + ",")]
     if not keys:
         return None
     k = min(keys, key=lambda s: abs(math.log(int(s.split(",")[1]) / particles)))
-    coll = (fits[k]["c"] / accuracy) ** 2
+    coll = max((fits[k]["c"] / accuracy) ** 2, (MIN_TAIL + 5) * particles)
     return coll, coll * fits[k]["s_per_collision"], k
 
 
@@ -253,7 +256,7 @@ def _plot_dsmc(out, runs):
         seen = {}
         for h, lab in zip(handles, labels):
             seen.setdefault(lab, h)
-        fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncol=3, fontsize=7)
+        fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncol=min(3, len(alphas)), fontsize=7)
         fig.savefig(out / "accuracy_dsmc.png", dpi=150)
 
 
@@ -314,7 +317,8 @@ def cost_table(runs, fits):
 
 
 def ihs_resolution(fits, cache=None):
-    """Per alpha of Fig. 1: DSMC - (b7) for IHS and the time to resolve it at 2 sigma, t = (2c/|D|)^2 s/collision."""
+    """Per alpha of Fig. 1: DSMC - (b7) for IHS and the time to resolve it at 2 sigma,
+    t = max((2c/|D|)^2, minimum run) x s/collision."""
     from .errors import InputError
     from .evaluate import evaluate
     from .scene import load_builtin
@@ -323,13 +327,16 @@ def ihs_resolution(fits, cache=None):
     except InputError:
         return "(Fig. 1's DSMC results are not in the cache: run imm-ns plot fig1)\n"
     f = fits.get("ihs,100000") or next((v for k, v in fits.items() if k.startswith("ihs,")), None)
-    lines = ["| alpha | IHS DSMC - (b7) | +- | time to resolve at 2 sigma (N = 1e5, from SE = c/sqrt(collisions)) |",
+    lines = ["| alpha | IHS DSMC - (b7) | +- | time to resolve at 2 sigma (N = 1e5, from SE = c/sqrt(collisions), "
+             "at least the 1000-sample minimum run) |",
              "|---|---|---|---|"]
     a, y, e, th = cols["alpha"], cols["a2_dsmc_ihs_d3"], cols["a2_dsmc_ihs_d3_err"], cols["a2_ihs_d3"]
+    from .dsmc.simulate import MIN_TAIL
     for k in np.flatnonzero(np.isfinite(y)):
         dd = y[k] - th[k]
-        t = (2 * f["c"] / abs(dd)) ** 2 * f["s_per_collision"] if f and dd else float("inf")
-        note = "" if abs(dd) > 2 * e[k] else " (not resolved by Fig. 1's run)"
+        coll = max((2 * f["c"] / abs(dd)) ** 2, (MIN_TAIL + 5) * 100_000) if f and dd else float("inf")
+        t = coll * f["s_per_collision"] if f else float("inf")
+        note = " (resolved by Fig. 1's run)" if abs(dd) > 2 * e[k] else " (not resolved by Fig. 1's run)"
         lines.append(f"| {a[k]:g} | {dd:+.2e} | {e[k]:.1e} | {t:.3g} s{note} |")
     return "\n".join(lines) + "\n"
 

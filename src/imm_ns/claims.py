@@ -121,23 +121,24 @@ def viscosity_trend():
 
 
 def conductivity_shape():
-    parts, ihs_nonmono, imm_mono = [], True, True
+    ihs_parts, imm_parts, ihs_nonmono, imm_mono = [], [], True, True
     for d in (2, 3):
         m, h = _steady("imm", d)["kappa_ratio"], _steady("ihs", d)["kappa_ratio"]
         kmin = int(np.argmin(h))
         has_min = 0 < kmin < len(GRID) - 1 and h[kmin] < 1 - 1e-12
         ihs_nonmono &= bool(has_min)
         imm_mono &= bool(np.all(np.diff(m) < 0))
-        parts.append(f"d={d}: IHS min {_fmt(h[kmin])} at alpha = {_fmt(GRID[kmin])} (below 1: {bool(has_min)}); "
-                     f"IMM monotonic: {bool(np.all(np.diff(m) < 0))}")
+        ihs_parts.append(f"d={d}: IHS min {_fmt(h[kmin])} at alpha = {_fmt(GRID[kmin])} (below 1: {bool(has_min)})")
+        imm_parts.append(f"d={d}: IMM from {_fmt(m[0])} at alpha = 0 to {_fmt(m[-1])} at alpha = 1, strictly "
+                         f"decreasing: {bool(np.all(np.diff(m) < 0))}")
     return [
         Claim("C6", "Sec. V, Fig. 4 text",
               "kappa*_s/kappa*_s,0 of IHS is non-monotonic: it first decreases as alpha decreases from 1, reaches a "
               "minimum, then increases", "an interior minimum of the IHS ratio below its elastic value 1",
-              "; ".join(parts), ihs_nonmono),
+              "; ".join(ihs_parts), ihs_nonmono),
         Claim("C7", "Sec. V, Fig. 4 text",
               "kappa*_s/kappa*_s,0 of IMM always increases with inelasticity",
-              "IMM ratio strictly decreasing in alpha", "; ".join(parts), imm_mono)]
+              "IMM ratio strictly decreasing in alpha", "; ".join(imm_parts), imm_mono)]
 
 
 def mu_small():
@@ -245,7 +246,9 @@ def dsmc_agreement(cache=None):
         ok &= bool(np.all(np.abs(z) < 3) and np.mean(z**2) < 2.2 if model == "imm"
                    else np.all(np.abs(y[k] - th[k]) < 5e-4))
         parts.append(f"{model.upper()}: {int(k.sum())} points, max |DSMC - theory| = {np.abs(y[k] - th[k]).max():.2g} "
-                     f"({np.abs(z).max():.2f} sigma, at alpha = {a[k][worst]:g}), mean z^2 = {np.mean(z**2):.2f}")
+                     f"({np.abs(z).max():.2f} sigma, at alpha = {a[k][worst]:g}), mean z^2 = {np.mean(z**2):.2f}"
+                     + ("" if model == "imm" else " (the difference is resolved, but within the 5e-4 of the check, "
+                        "about 1 % of the plotted range)"))
     return Claim("C13", "Sec. III, Fig. 1 text",
                  "the simulation data show excellent agreement with (3.13) for IMM and with the first Sonine (b7) "
                  "for IHS, even for quite small alpha",

@@ -198,7 +198,9 @@ def claims(fmt):
 @click.option("--beta", default="0.5", show_default=True, help="Thermostat parameter (0: stochastic thermostat).")
 @click.option("--q", default="0.5", show_default=True, help="IMM collision-frequency exponent.")
 @click.option("--accuracy", default=None, help="Target standard error of a2 (stop when reached).")
-@click.option("--samples", default=None, help="Stop after this many samples (one per ~collision per particle).")
+@click.option("--samples", default=None, help="Stop after this many samples, relaxation included (one per about "
+              "two collisions per particle; an error bar needs 1000 after the relaxation) [default without "
+              "--accuracy: 2000].")
 @click.option("--particles", default="20000", show_default=True, help="Number of particles N.")
 @click.option("--seed", default="0", show_default=True, help="Random seed (same seed, same numbers).")
 @click.option("--scheme", default="exact", show_default=True, help="exact, or split (naive baseline, needs --dt).")
@@ -222,6 +224,8 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
     if acc is not None and acc <= 0:
         raise InputError(f"--accuracy: expected a number > 0, got {acc:g}")
     ns = None if samples is None else as_number(samples, "--samples", integer=True)
+    if ns is not None and ns < 1:
+        raise InputError(f"--samples: expected an integer >= 1 (1000 or more for an error bar), got {ns}")
     params = check_sim_params(SimParams(
         model=model, d=p.d, alpha=as_number(alpha, "--alpha"), xi=p.xi, beta=p.beta, q=p.q,
         particles=as_number(particles, "--particles", integer=True), seed=as_number(seed, "--seed", integer=True),
@@ -233,7 +237,13 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
         if predicted:
             click.echo(f"expected: ~{predicted[1]:.3g} s ({predicted[0]:.2e} collisions) for a standard error of "
                        f"{acc:g}, from the accuracy study's fit SE = c/sqrt(collisions) ({predicted[2]})", err=True)
+    from .dsmc import cache as _cache
+    cached = not resim and _cache.load(params, stopping_rule(acc, ns), cache) is not None
     r = run_point(params, stopping_rule(acc, ns), cache, resim, progress=sys.stderr.isatty())
+    if cached:
+        click.echo(f"(cached result from {_cache.cache_dir(cache)}; its wall time is that of the original run; "
+                   f"--resim reruns)", err=True)
+    r = {**r, "cached": cached}
     if predicted and r["wall_s"] > 0:
         click.echo(f"took {r['wall_s']:.3g} s ({r['collisions']:.2e} collisions): predicted/actual time "
                    f"{predicted[1] / r['wall_s']:.2f}", err=True)
@@ -262,11 +272,13 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
 
 @main.command()
 @click.option("--quick", is_flag=True, help="A smoke test in well under a minute (small N, one alpha).")
-@click.option("--out", "out", default="figures", show_default=True, help="Output folder.")
+@click.option("--out", "out", default=None, help="Output folder [default: figures; with --quick: accuracy-quick, so "
+              "that the smoke test never overwrites the committed study].")
 @click.option("--replot", is_flag=True, help="Only redraw the PNGs from the CSVs already in --out (no measurement).")
 def accuracy(quick, out, replot):
     """Measure error against cost for every numerical method: accuracy_*.png/.csv and a table."""
     from . import accuracy as study
+    out = out or ("accuracy-quick" if quick else "figures")
     if replot:
         try:
             click.echo(study.replot(out), nl=False)

@@ -120,7 +120,8 @@ def thermostat(p):
     """(gamma_b, xi_b^2) giving the theory's steady state at T_s = 1."""
     xi, z, _ = theory(p)
     if xi < z * (1 - 1e-12):
-        raise InputError(f"--xi: no steady state: xi*_s = {xi:g} is below the threshold zeta*_s = {z:g}")
+        raise InputError(f"--xi: no steady state: xi*_s = {xi:g} is below the threshold zeta*_s = {z:g}; "
+                         f"allowed: xi*_s >= {z:g}, or 'threshold'")
     nu_s = collision_frequency(p.model, p.d, p.q, 1.0)
     gamma_star = 0.0 if (p.xi == THRESHOLD or p.beta == 0) else (xi - z) / 2
     return gamma_star * nu_s, xi * nu_s
