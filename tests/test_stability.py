@@ -150,10 +150,9 @@ def test_steady_state_poles_are_inf_not_noise(d, q):
     assert found >= 1
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("model", ["imm", "ihs"])
 def test_exhaustive_sweep_against_mpmath(model):
-    """--slow: d = 2..10, q = 0..3, xi*_s from the threshold to 10^3, alpha on a grid incl. 1 - 10^-k."""
+    """Exhaustive (about 4 s, so in every run): d = 2..10, q = 0..3, xi*_s from the threshold to 10^3, alpha on a grid incl. 1 - 10^-k."""
     from imm_ns.numerics import condition
     alphas = np.concatenate([np.linspace(0, 0.99, 34), NEAR_ONE[::2], [1.0]])
     qs = (0.0, 0.25, 0.5, 1.0, 2.0, 3.0) if model == "imm" else (0.5,)
