@@ -238,8 +238,10 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
             click.echo(f"expected: ~{predicted[1]:.3g} s ({predicted[0]:.2e} collisions) for a standard error of "
                        f"{acc:g}, from the accuracy study's fit SE = c/sqrt(collisions) ({predicted[2]})", err=True)
     from .dsmc import cache as _cache
-    cached = not resim and _cache.load(params, stopping_rule(acc, ns), cache) is not None
-    r = run_point(params, stopping_rule(acc, ns), cache, resim, progress=sys.stderr.isatty())
+    rule = stopping_rule(acc, ns)
+    hit = None if resim else _cache.load(params, rule, cache)
+    cached = hit is not None
+    r = hit if cached else run_point(params, rule, cache, resim, progress=sys.stderr.isatty())
     if cached:
         click.echo(f"(cached result from {_cache.cache_dir(cache)}; its wall time is that of the original run; "
                    f"--resim reruns)", err=True)

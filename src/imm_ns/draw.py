@@ -60,7 +60,7 @@ def render(scene, columns):
         FigureCanvasAgg(fig)
         axes = fig.subplots(1, n, squeeze=False)[0]
         alpha = np.asarray(columns["alpha"], dtype=float)
-        hidden = []                       # (axes, errorbar container, errors, marker size) of DSMC series
+        hidden = []                       # (panel index, errors, marker size) of the DSMC series
         for col, i, j in scene.columns():
             s = scene.series[j]
             x, y = break_at_poles(alpha, columns[col])    # poles: a gap, not a vertical line
@@ -74,10 +74,9 @@ def render(scene, columns):
             ok = np.isfinite(y)
             style = {"marker": "o" if m.model == "imm" else "s", "color": "k", "markersize": 4.5, **m.style}
             color = style.pop("color")
-            bars = axes[i].errorbar(alpha[ok], y[ok], yerr=e[ok], linestyle="none", mfc="white", mec=color,
-                                    ecolor=color, capsize=2, elinewidth=0.8,
-                                    label=m.label or f"DSMC, {m.model.upper()}", **style)
-            hidden.append((axes[i], bars, e[ok], style["markersize"]))
+            axes[i].errorbar(alpha[ok], y[ok], yerr=e[ok], linestyle="none", mfc="white", mec=color, ecolor=color,
+                             capsize=2, elinewidth=0.8, label=m.label or f"DSMC, {m.model.upper()}", **style)
+            hidden.append((i, e[ok], style["markersize"]))
         for i, (ax, panel) in enumerate(zip(axes, scene.panels)):
             ax.set_xlabel(scene.xlabel)
             if i == 0 or scene.panels[i].ylim != scene.panels[0].ylim:
@@ -90,12 +89,11 @@ def render(scene, columns):
                 ax.text(*panel.label_at, panel.label, transform=ax.transAxes, ha="left", va="bottom")
             ax.minorticks_on()
         noted = set()                     # a reader should not take invisible error bars for missing ones
-        for ax, bars, e, size in hidden:
+        for i, e, size in hidden:
+            ax, panel = axes[i], scene.panels[i]
             per_px = np.ptp(ax.get_ylim()) / ax.get_window_extent().height
-            k = list(axes).index(ax)
-            if e.size and np.nanmax(e) / per_px < 0.5 * size * fig.dpi / 72 and k not in noted:
-                noted.add(k)
-                panel = scene.panels[k]
+            if e.size and np.nanmax(e) / per_px < 0.5 * size * fig.dpi / 72 and i not in noted:
+                noted.add(i)
                 x0, y0 = panel.label_at if panel.label else (0.04, -0.05)
                 ax.text(x0, y0 + 0.09, "DSMC error bars are smaller\nthan the symbols", transform=ax.transAxes,
                         ha="left", va="bottom", fontsize="x-small")
