@@ -326,16 +326,14 @@ def ihs_resolution(fits, cache=None):
         cols, _ = evaluate(load_builtin("fig1"), sim="cache", cache=cache)
     except InputError:
         return "(Fig. 1's DSMC results are not in the cache: run imm-ns plot fig1)\n"
-    f = fits.get("ihs,100000") or next((v for k, v in fits.items() if k.startswith("ihs,")), None)
     lines = ["| alpha | IHS DSMC - (b7) | +- | time to resolve at 2 sigma (N = 1e5, from SE = c/sqrt(collisions), "
              "at least the 1000-sample minimum run) |",
              "|---|---|---|---|"]
     a, y, e, th = cols["alpha"], cols["a2_dsmc_ihs_d3"], cols["a2_dsmc_ihs_d3_err"], cols["a2_ihs_d3"]
-    from .dsmc.simulate import MIN_TAIL
     for k in np.flatnonzero(np.isfinite(y)):
         dd = y[k] - th[k]
-        coll = max((2 * f["c"] / abs(dd)) ** 2, (MIN_TAIL + 5) * 100_000) if f and dd else float("inf")
-        t = coll * f["s_per_collision"] if f else float("inf")
+        guess = predict("ihs", 100_000, abs(dd) / 2, fits) if dd else None     # 2 sigma = |D|
+        t = guess[1] if guess else float("inf")
         note = " (resolved by Fig. 1's run)" if abs(dd) > 2 * e[k] else " (not resolved by Fig. 1's run)"
         lines.append(f"| {a[k]:g} | {dd:+.2e} | {e[k]:.1e} | {t:.3g} s{note} |")
     return "\n".join(lines) + "\n"
