@@ -1,6 +1,5 @@
 """DSMC throughput (not a test): collisions per second per core vs the floor of drawing the same random
 numbers alone, in the same run. Run: python benchmarks/dsmc_throughput.py [--quick]"""
-import sys
 import time
 
 from imm_ns.dsmc.simulate import SimParams, Simulation
