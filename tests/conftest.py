@@ -15,13 +15,7 @@ def pytest_collection_modifyitems(config, items):
 
 
 @pytest.fixture(autouse=True)
-def _dsmc_cache_copy(tmp_path_factory, monkeypatch):
-    """No test writes into the committed dsmc-cache/: each test sees a fresh copy of it as its cache
-    (tests that read the committed results in place set IMM_NS_CACHE themselves)."""
-    import shutil
-    from pathlib import Path
-    src = Path(__file__).parents[1] / "dsmc-cache"
-    dst = tmp_path_factory.mktemp("dsmc-cache")
-    for f in src.glob("*.json"):
-        shutil.copy2(f, dst / f.name)
-    monkeypatch.setenv("IMM_NS_CACHE", str(dst))
+def _dsmc_cache(tmp_path_factory, monkeypatch):
+    """No test writes into the user's cache or the shipped results: each test gets an empty writable
+    cache (the results shipped in imm_ns/data/dsmc are still found, read-only)."""
+    monkeypatch.setenv("IMM_NS_CACHE", str(tmp_path_factory.mktemp("dsmc-cache")))

@@ -10,21 +10,19 @@ from imm_ns.cli import main
 import pytest
 
 
-@pytest.fixture(autouse=True)
-def _cache(monkeypatch):
-    monkeypatch.setenv("IMM_NS_CACHE", str(Path(__file__).parents[1] / "dsmc-cache"))
-
 DOC = Path(__file__).parents[1] / "docs" / "claims.md"
 
 
 def test_ledger_covers_the_statements():
     claims = ledger()
-    assert [c.id for c in claims] == [f"C{k}" for k in range(1, 14)]
+    assert [c.id for c in claims] == [f"C{k}" for k in range(1, 15)]
     for c in claims:
         assert c.sentence and c.check and c.evidence and isinstance(c.holds, bool)
     by_id = {c.id: c for c in claims}
     # limits that the independent tests establish must hold here too
     assert by_id["C10"].holds and by_id["C11"].holds and by_id["C5"].holds and by_id["C13"].holds
+    # IHS DSMC vs (b7) judged by the error bars: resolved at alpha = 0.1, 0.2 (4-7 sigma), the worst z shown
+    assert not by_id["C14"].holds and "worst z = +6.79 at alpha = 0.2" in by_id["C14"].evidence
     # findings documented in docs/errata.md / docs/claims.md
     assert not by_id["C12"].holds          # printed (3.13) closed form (errata E1)
     assert not by_id["C6"].holds           # IHS kappa ratio is monotonic under Appendix B
@@ -32,8 +30,8 @@ def test_ledger_covers_the_statements():
 
 def test_docs_claims_is_generated_from_the_ledger():
     text = DOC.read_text()
-    verdicts = dict(re.findall(r"^## (C\d+) — (holds|DOES NOT HOLD)$", text, flags=re.M))
-    assert verdicts == {c.id: ("holds" if c.holds else "DOES NOT HOLD") for c in ledger()}
+    verdicts = dict(re.findall(r"^## (C\d+) — (holds|DOES NOT HOLD|NOT CHECKED)$", text, flags=re.M))
+    assert verdicts == {c.id: c.verdict for c in ledger()}
     assert "imm-ns claims --format markdown" in text
 
 
@@ -43,3 +41,18 @@ def test_claims_command():
     assert render(ledger(), "markdown").startswith("# Claims ledger")
     r = CliRunner().invoke(main, ["claims", "--format", "pdf"])
     assert r.exit_code == 2
+
+
+def test_missing_evidence_is_not_a_failure(monkeypatch):
+    """Without Fig. 1's DSMC results (neither shipped nor cached) C13/C14 say 'not checked' and are
+    left out of the count instead of counting as claims that do not hold."""
+    import imm_ns.dsmc.cache as cache
+    monkeypatch.setattr(cache, "SHIPPED", Path("/nonexistent-imm-ns"))
+    claims = ledger()
+    by_id = {c.id: c for c in claims}
+    assert by_id["C13"].holds is None and by_id["C14"].holds is None
+    assert "not checked" in by_id["C13"].evidence
+    text = render(claims)
+    assert "C13 [NOT CHECKED]" in text
+    n_hold = sum(c.holds is True for c in claims)
+    assert text.rstrip().endswith(f"{n_hold} of 12 claims hold (2 could not be checked: their evidence is missing)")

@@ -14,7 +14,7 @@ from imm_ns.evaluate import evaluate
 from imm_ns.records import read_csv
 from imm_ns.scene import builtin_names, find_config, load_scene
 
-GOLDEN = Path(__file__).parent / "golden"
+from imm_ns.golden import SHIPPED_GOLDEN as GOLDEN
 
 
 def run(*args):
@@ -159,7 +159,6 @@ def test_table_does_not_import_matplotlib():
 
 
 def test_check_command(tmp_path, monkeypatch):
-    monkeypatch.setenv("IMM_NS_CACHE", str(GOLDEN.parents[1] / "dsmc-cache"))
     r = run("check", "--golden", str(GOLDEN))
     assert r.exit_code == 0, r.output
     assert "6 of 6 figures match" in r.output

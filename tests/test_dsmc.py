@@ -327,11 +327,15 @@ def test_resume_with_accuracy_stop_is_exact(tmp_path, stop):
     assert (res["a2"], res["total_samples"]) == (ref["a2"], ref["total_samples"])
 
 
-def test_simulate_too_short_for_an_error_bar(tmp_path):
-    """Below MIN_TAIL samples: the text says so (no '+- inf', no sigma), and the JSON stays strict (null)."""
+def test_simulate_too_short_for_an_error_bar(tmp_path, monkeypatch):
+    """Below MIN_TAIL samples: the text says so (no '+- inf', no sigma), and the JSON stays strict (null).
+    (The command line refuses --samples below 1100; a long relaxation can still leave fewer than 1000,
+    which is what the lowered minimum stands for here.)"""
     from click.testing import CliRunner
 
+    from imm_ns import cli
     from imm_ns.cli import main
+    monkeypatch.setattr(cli, "MIN_SAMPLES", 100)
     args = ["simulate", "--model", "imm", "--particles", "1000", "--samples", "300", "--cache", str(tmp_path)]
     r = CliRunner().invoke(main, args)
     assert r.exit_code == 0, r.output
@@ -351,7 +355,7 @@ def test_simulate_rejects_bad_samples_and_marks_cached_results(tmp_path):
     for bad in ("0", "-3", "2.5"):
         r = CliRunner().invoke(main, ["simulate", "--samples", bad, "--cache", str(tmp_path)])
         assert r.exit_code == 2 and "--samples" in r.stderr and "\n" not in r.stderr.strip(), (bad, r.stderr)
-    args = ["simulate", "--particles", "500", "--samples", "50", "--cache", str(tmp_path), "--format", "json"]
+    args = ["simulate", "--particles", "1000", "--samples", "1100", "--cache", str(tmp_path), "--format", "json"]
     first = CliRunner().invoke(main, args)
     again = CliRunner().invoke(main, args)
     assert json.loads(first.stdout)["cached"] is False and "cached result" not in first.stderr

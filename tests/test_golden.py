@@ -12,12 +12,11 @@ from imm_ns.golden import check_all
 from imm_ns.records import compare, read_csv, write_csv
 from imm_ns.scene import builtin_names
 
-GOLDEN = Path(__file__).parent / "golden"
-CACHE = Path(__file__).parents[1] / "dsmc-cache"      # committed DSMC results of Fig. 1
+from imm_ns.golden import SHIPPED_GOLDEN as GOLDEN     # Fig. 1's DSMC results ship with the package too
 
 
 def test_figures_match_golden_files(tmp_path):
-    report = check_all(GOLDEN, workdir=tmp_path, cache=CACHE)
+    report = check_all(GOLDEN, workdir=tmp_path)
     assert sorted(report.checked) == builtin_names()
     assert report.ok, "\n" + report.text()
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"{n}.csv" for n in builtin_names())
@@ -41,7 +40,7 @@ def test_comparison_reports_the_worst_rows(tmp_path):
     for name in builtin_names():
         if name != "fig3":
             (tmp_path / f"{name}.csv").write_text((GOLDEN / f"{name}.csv").read_text())
-    report = check_all(tmp_path, cache=CACHE)
+    report = check_all(tmp_path)
     assert not report.ok and list(report.problems) == ["fig3"]
     assert "FAIL  fig3" in report.text()
 

@@ -169,6 +169,10 @@ def predict(model, particles, accuracy, fits=None):
     return coll, coll * fits[k]["s_per_collision"], k
 
 
+OUTPUTS = ("accuracy_dsmc.csv", "accuracy_dsmc.png", "accuracy_numerics.csv", "accuracy_numerics.png",
+           "accuracy_parallel.csv", "accuracy_fit.json")
+
+
 def write_outputs(out, runs, num, par, fits):
     out = Path(out)
     lines = ["model,scheme,particles,alpha,samples,collisions,cpu_s,wall_s,a2,a2_err,abs_err,a2_theory"]
@@ -345,8 +349,9 @@ def run_study(out="figures", quick=False):
     par = parallel_study(quick)
     fits = fit(runs)
     write_outputs(out, runs, num, par, fits)
-    if not quick:
-        atomic_write(FIT_FILE, json.dumps(fits, indent=1, sort_keys=True) + "\n")
+    # the fit measured here; the one `simulate --accuracy` uses ships with the package (FIT_FILE): copy
+    # OUT/accuracy_fit.json over src/imm_ns/data/accuracy_fit.json to adopt it (never written from here)
+    atomic_write(Path(out) / "accuracy_fit.json", json.dumps(fits, indent=1, sort_keys=True) + "\n")
     text = [cost_table(runs, fits), ihs_resolution(fits if not quick else json.loads(FIT_FILE.read_text())
                                                    if FIT_FILE.is_file() else fits),
             "| method | variant | tolerance | error | time (s) |", "|---|---|---|---|---|"]

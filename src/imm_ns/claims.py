@@ -12,7 +12,7 @@ from functools import lru_cache
 import numpy as np
 
 from . import ihs, imm
-from .errors import InputError
+from .errors import MissingResultError
 from .transport import coefficients
 
 GRID = np.linspace(0.0, 1.0, 1001)
@@ -28,7 +28,11 @@ class Claim:
     holds: bool
 
     def __post_init__(self):
-        self.holds = bool(self.holds)
+        self.holds = None if self.holds is None else bool(self.holds)    # None: could not be checked
+
+    @property
+    def verdict(self):
+        return {True: "holds", False: "DOES NOT HOLD", None: "NOT CHECKED"}[self.holds]
 
 
 def _fmt(x):
@@ -225,41 +229,47 @@ def stochastic_limit():
 
 
 def dsmc_agreement(cache=None):
-    """Fig. 1 text: the DSMC data agree with (3.13) for IMM and with (b7) for IHS, even at small alpha."""
+    """Fig. 1 text: the DSMC data agree with (3.13) for IMM and with (b7) for IHS, even at small alpha.
+
+    Judged against the error bars: C13 for IMM, where (3.13) is exact, so z = (DSMC - theory)/error is
+    standard normal (the CI test's rule: every |z| < 3 and mean z^2 < 2.2; "|z| < 2 at every point"
+    would fail 35 % of the time over 9 points for a perfect simulator); C14 for IHS, where (b7) is the
+    first Sonine approximation: agreement means the same rule, so a resolved difference is a finding.
+    """
     from .evaluate import evaluate
     from .scene import load_builtin
+    where, check = "Sec. III, Fig. 1 text", "Fig. 1's DSMC (N = 10^5, error ~5e-5), judged by its error bars: " \
+                                          "every |z| < 3 and mean z^2 < 2.2, z = (DSMC - theory)/error"
+    sentences = {"imm": "the simulation data show excellent agreement with (3.13) for IMM, even for quite small alpha",
+                 "ihs": "the simulation data show excellent agreement with the first Sonine (b7) for IHS, even for "
+                        "quite small alpha"}
     try:
         cols, _ = evaluate(load_builtin("fig1"), sim="cache", cache=cache)
-    except InputError as exc:                    # results not in the cache: say so, do not simulate
-        return Claim("C13", "Sec. III, Fig. 1 text", "the simulation data show excellent agreement with (3.13) for "
-                     "IMM and (b7) for IHS, even for quite small alpha", "DSMC of Fig. 1 (cached)",
-                     f"not evaluated: {exc}", False)
+    except MissingResultError as exc:            # results neither shipped nor cached: say so, do not simulate
+        return [Claim(cid, where, sentences[m], check, f"not checked: {exc}", None)
+                for cid, m in (("C13", "imm"), ("C14", "ihs"))]
     a = cols["alpha"]
-    parts, ok = [], True
-    for model in ("imm", "ihs"):
+    out = []
+    for cid, model in (("C13", "imm"), ("C14", "ihs")):
         y, e, th = cols[f"a2_dsmc_{model}_d3"], cols[f"a2_dsmc_{model}_d3_err"], cols[f"a2_{model}_d3"]
         k = np.isfinite(y)
         z = (y[k] - th[k]) / e[k]
         worst = int(np.argmax(np.abs(z)))
-        # IMM: (3.13) is exact, so z ~ N(0, 1): every |z| < 3 and mean z^2 < 2.2 (the rule of the CI test;
-        # "|z| < 2 at every point" would fail 35 % of the time over 9 points for a perfect simulation)
-        ok &= bool(np.all(np.abs(z) < 3) and np.mean(z**2) < 2.2 if model == "imm"
-                   else np.all(np.abs(y[k] - th[k]) < 5e-4))
-        parts.append(f"{model.upper()}: {int(k.sum())} points, max |DSMC - theory| = {np.abs(y[k] - th[k]).max():.2g} "
-                     f"({np.abs(z).max():.2f} sigma, at alpha = {a[k][worst]:g}), mean z^2 = {np.mean(z**2):.2f}"
-                     + ("" if model == "imm" else " (the difference is resolved, but within the 5e-4 of the check, "
-                        "about 1 % of the plotted range)"))
-    return Claim("C13", "Sec. III, Fig. 1 text",
-                 "the simulation data show excellent agreement with (3.13) for IMM and with the first Sonine (b7) "
-                 "for IHS, even for quite small alpha",
-                 "Fig. 1's DSMC (N = 10^5, error ~5e-5): IMM consistent with (3.13) (every |z| < 3, mean z^2 < 2.2); "
-                 "IHS within 5e-4 of (b7)", "; ".join(parts), ok)
+        ok = bool(np.all(np.abs(z) < 3) and np.mean(z**2) < 2.2)
+        evidence = (f"{int(k.sum())} points; worst z = {z[worst]:+.2f} at alpha = {a[k][worst]:g} (DSMC - theory = "
+                    f"{y[k][worst] - th[k][worst]:+.2e} +- {e[k][worst]:.1e}); mean z^2 = {np.mean(z**2):.2f}; "
+                    f"points beyond 3 sigma: {', '.join(f'{x:g}' for x in a[k][np.abs(z) >= 3]) or 'none'}")
+        if model == "ihs" and not ok:
+            evidence += (" (the first Sonine approximation is resolved to be low at strong dissipation, by about "
+                         f"{-100 * (th[k][worst] - y[k][worst]) / y[k][worst]:.1f} % at the worst point)")
+        out.append(Claim(cid, where, sentences[model], check, evidence, ok))
+    return out
 
 
 def ledger():
     return [threshold_values(), a2_magnitudes(), delta_difference(), ihs_lines_overlap(), viscosity_trend(),
             *conductivity_shape(), mu_small(), differences_grow(), elastic_limit(), free_cooling_limit(),
-            stochastic_limit(), dsmc_agreement()]
+            stochastic_limit(), *dsmc_agreement()]
 
 
 def render(claims, fmt="text"):
@@ -269,14 +279,22 @@ def render(claims, fmt="text"):
                  "paper's qualitative statements about its results, checked under the implemented (derived) "
                  "formulas at the parameters of the figure it refers to. A claim that does not hold is a finding "
                  "about the paper's own formulas, reported as such.", "",
-                 f"{sum(c.holds for c in claims)} of {len(claims)} claims hold.", ""]
+                 _count(claims) + ".", ""]
         for c in claims:
-            lines += [f"## {c.id} — {'holds' if c.holds else 'DOES NOT HOLD'}", "",
+            lines += [f"## {c.id} — {c.verdict}", "",
                       f"*{c.where}:* {c.sentence}.", "", f"- check: {c.check}", f"- evidence: {c.evidence}", ""]
         return "\n".join(lines)
     out = []
     for c in claims:
-        out += [f"{c.id} [{'holds' if c.holds else 'DOES NOT HOLD'}] ({c.where}) {c.sentence}",
+        out += [f"{c.id} [{c.verdict}] ({c.where}) {c.sentence}",
                 f"    check:    {c.check}", f"    evidence: {c.evidence}"]
-    out.append(f"{sum(c.holds for c in claims)} of {len(claims)} claims hold")
+    out.append(_count(claims))
     return "\n".join(out) + "\n"
+
+
+def _count(claims):
+    """'8 of 14 claims hold' (+ how many could not be checked: those are not counted as failing)."""
+    checked = [c for c in claims if c.holds is not None]
+    text = f"{sum(c.holds for c in checked)} of {len(checked)} claims hold"
+    missing = len(claims) - len(checked)
+    return text + (f" ({missing} could not be checked: their evidence is missing)" if missing else "")

@@ -6,6 +6,7 @@ ends with one line ``imm-ns: error: ...`` on stderr and exit status 2.
 """
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -13,7 +14,7 @@ from pathlib import Path
 import click
 
 from . import __version__
-from .errors import InputError
+from .errors import InputError, SweepInterrupted
 
 FORMATS = ("text", "csv", "json")
 
@@ -35,12 +36,19 @@ class _Group(click.Group):
             rv = super().main(*args, **kwargs)
         except InputError as exc:
             _fail(str(exc))
+        except SweepInterrupted as exc:
+            click.echo(f"imm-ns: {exc}", err=True)
+            sys.exit(130)
         except click.exceptions.NoArgsIsHelpError as exc:
             click.echo(exc.ctx.get_help())
             sys.exit(0)
         except click.UsageError as exc:
+            msg = exc.format_message()
+            if exc.ctx is not None and exc.ctx.parent is None and msg.startswith("No such command"):
+                _fail(f"{msg.rstrip('.')}; allowed commands: {', '.join(sorted(self.commands))} "
+                      f"(see imm-ns --help)")
             cmd = f"imm-ns {exc.ctx.info_name} --help" if exc.ctx and exc.ctx.parent else "imm-ns --help"
-            _fail(f"{exc.format_message()} (see {cmd} for the allowed options)")
+            _fail(f"{msg} (see {cmd} for the allowed options)")
         except OSError as exc:
             _fail(f"cannot write {exc.filename or ''}: {exc.strerror or exc}")
         except click.exceptions.Abort:
@@ -66,6 +74,27 @@ def _scenes(names, config):
     return scenes
 
 
+def _check_out(out, where="--out"):
+    """An output folder that exists or can be created, checked before any work is done."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{where}: {out} exists and is not a folder")
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(f"{where}: cannot write into {out} ({probe} is not a writable folder)")
+    return out
+
+
+def _stderr_line(text):
+    click.echo(text, err=True)
+
+
+CACHE_HELP = "Writable DSMC cache folder [default: $IMM_NS_CACHE, else the per-user cache folder]; the results " \
+             "shipped with imm-ns are always found."
+
+
 @main.command()
 @click.argument("names", nargs=-1)
 @click.option("--config", "config", multiple=True, type=str, help="A YAML figure config to run (repeatable).")
@@ -73,26 +102,28 @@ def _scenes(names, config):
 @click.option("--no-png", is_flag=True, help="Write the CSV only.")
 @click.option("--no-sim", is_flag=True, help="Theory only: skip the DSMC series.")
 @click.option("--resim", is_flag=True, help="Rerun the DSMC series even if cached.")
-@click.option("--cache", "cache", default=None, help="DSMC cache folder [default: $IMM_NS_CACHE or ./dsmc-cache].")
-@click.option("--workers", default=None, type=int, help="Local processes for DSMC sweeps [default: all cores].")
+@click.option("--cache", "cache", default=None, help=CACHE_HELP)
+@click.option("--workers", default=None, help="Local processes for DSMC sweeps (integer >= 1) [default: all cores].")
 @click.option("--scheduler", default=None, help="Dask scheduler ADDRESS for DSMC sweeps (pip install imm-ns[dask]).")
 def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
     """Compute figure NAMES (fig1 ... fig6, or all): write OUT/NAME.csv, then draw OUT/NAME.png from it."""
+    from .dsmc.sweep import check_workers
     from .evaluate import evaluate
     from .records import atomic_write, format_csv, parse_csv
+    from .state import as_number
+    workers = None if workers is None else check_workers(as_number(workers, "--workers", integer=True,
+                                                                   what="an integer >= 1"))
     scenes = _scenes(names, config)
     outputs = [s.output for s in scenes]
     dup = sorted({o for o in outputs if outputs.count(o) > 1})
     if dup:
         raise InputError(f"plot: two configs write the same output {dup[0]!r}; give one a distinct 'output'")
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out: {out} exists and is not a folder")
+    out = _check_out(out)
     # everything is computed and drawn in memory first: any input error surfaces before a file is written
     products = []
     for scene in scenes:
         text = format_csv(*evaluate(scene, sim="off" if no_sim else "run", cache=cache, resim=resim,
-                                   workers=workers, scheduler=scheduler))
+                                   workers=workers, scheduler=scheduler, report=_stderr_line))
         png = None
         if not no_png:
             from .draw import png_bytes
@@ -118,6 +149,21 @@ def list_figures():
         click.echo(f"{name:8s} {load_builtin(name).description}")
 
 
+def _given(name):
+    """Whether the option ``name`` was set on the command line (not left at its default)."""
+    src = click.get_current_context().get_parameter_source(name)
+    return src not in (None, click.core.ParameterSource.DEFAULT)
+
+
+def _check_ihs_q(model, q):
+    """IHS has the hard-sphere exponent q = 1/2: another --q with --model ihs is an error."""
+    from .ihs import Q_HS
+    from .state import as_number
+    if model == "ihs" and _given("q") and as_number(q, "--q") != Q_HS:
+        raise InputError(f"--q: inelastic hard spheres have the exponent q = 1/2 fixed, got {q}; allowed: "
+                         "omit --q (or 0.5) with --model ihs, or --model imm")
+
+
 @main.command()
 @click.option("--d", "d", default="2", show_default=True, help="Dimension (integer >= 2).")
 @click.option("--alpha", "alpha", default="0:1:11", show_default=True, help="Comma list (0.3,0.5) or START:STOP:NUM.")
@@ -132,39 +178,51 @@ def table(d, alpha, xi, beta, q, model, variant, fmt):
     from .state import check_params, parse_alpha_option
     from .table import render_table, table_rows
     from .errors import NoSteadyStateError
-    from .variants import parse_variant, variant_name
+    from .variants import ERRATA, parse_variant, variant_name
     if fmt not in FORMATS:
         raise InputError(f"--format: unknown format {fmt!r}; allowed: {', '.join(FORMATS)}")
     if model not in ("imm", "ihs", "both"):
         raise InputError(f"--model: unknown model {model!r}; allowed: imm, ihs, both")
-    variant = variant_name(parse_variant(variant, "--variant"))
-    p = check_params(d, q, beta, xi, where="table")
-    a = parse_alpha_option(alpha)
+    _check_ihs_q(model, q)
+    ids = parse_variant(variant, "--variant")
     models = ("imm", "ihs") if model == "both" else (model,)
+    foreign = sorted(e for e in ids if ERRATA[e][0] not in models)
+    if foreign and variant.strip() != "printed":     # the same rule as a config's series.variant
+        raise InputError(f"--variant: erratum {foreign[0]} concerns model {ERRATA[foreign[0]][0]}, not "
+                         f"{' or '.join(models)}; allowed: derived, printed, or "
+                         f"{', '.join(e for e in ERRATA if ERRATA[e][0] in models)}")
+    p = check_params(d, q, beta, xi, where="--")
+    a = parse_alpha_option(alpha)
     try:
-        rows = table_rows(models, a, p, variant)
+        rows = table_rows(models, a, p, variant_name(ids))
     except NoSteadyStateError as exc:
-        raise InputError(f"table: {exc}") from None
-    click.echo(render_table(rows, fmt, p, variant), nl=False)
+        raise InputError(f"--xi: {exc}") from None
+    click.echo(render_table(rows, fmt, p, variant_name(ids)), nl=False)
 
 
 @main.command()
-@click.option("--golden", "golden", default=None, help="Folder of golden CSVs [default: tests/golden].")
-@click.option("--regenerate", is_flag=True, help="Overwrite the golden CSVs with freshly computed ones (deliberate).")
+@click.option("--golden", "golden", default=None, help="Folder of golden CSVs [default: the ones shipped with imm-ns].")
+@click.option("--regenerate", is_flag=True, help="Write freshly computed golden CSVs into --golden DIR (deliberate; "
+              "the repository's are src/imm_ns/data/golden).")
 @click.option("--rtol", default=None, type=float, help="Relative tolerance of the comparison.")
-def check(golden, regenerate, rtol):
+@click.option("--cache", "cache", default=None, help=CACHE_HELP)
+def check(golden, regenerate, rtol, cache):
     """Regenerate every figure's CSV and compare it with the golden files; exit 1 on a mismatch."""
-    from .golden import DEFAULT_GOLDEN, check_all, regenerate_all
-    folder = Path(golden) if golden else DEFAULT_GOLDEN
-    if not folder.is_dir() and not (regenerate and golden):
-        raise InputError(f"--golden: folder {folder} not found (run from the repository root, or pass --golden DIR)")
+    from .golden import SHIPPED_GOLDEN, check_all, regenerate_all
+    if regenerate and not golden:
+        raise InputError("--regenerate: name the folder to write, --golden DIR (the repository's golden files "
+                         "are src/imm_ns/data/golden)")
+    folder = Path(golden) if golden else SHIPPED_GOLDEN
+    if not folder.is_dir() and not regenerate:
+        raise InputError(f"--golden: folder {folder} not found; allowed: an existing folder of golden CSVs")
     if rtol is not None and not rtol > 0:
         raise InputError(f"--rtol: expected a number > 0, got {rtol}")
     if regenerate:
-        for path in regenerate_all(folder):
+        _check_out(folder, "--golden")
+        for path in regenerate_all(folder, cache):
             click.echo(f"wrote {path}")
         return 0
-    report = check_all(folder, **({"rtol": rtol} if rtol is not None else {}))
+    report = check_all(folder, cache=cache, **({"rtol": rtol} if rtol is not None else {}))
     click.echo(report.text())
     return 0 if report.ok else 1
 
@@ -190,23 +248,27 @@ def claims(fmt):
     click.echo(render(ledger(), fmt), nl=False)
 
 
+MIN_SAMPLES = 1100                 # 1000 after the relaxation for an error bar (see docs/dsmc.md)
+MAX_FORECAST_S = 86_400.0          # --accuracy targets forecast to take longer than a day are refused
+
+
 @main.command()
 @click.option("--model", default="imm", show_default=True, help="imm or ihs.")
 @click.option("--d", "d", default="3", show_default=True, help="Dimension.")
 @click.option("--alpha", default="0.5", show_default=True, help="Coefficient of restitution.")
 @click.option("--xi", default="0.62", show_default=True, help="xi*_s, or 'threshold'.")
 @click.option("--beta", default="0.5", show_default=True, help="Thermostat parameter (0: stochastic thermostat).")
-@click.option("--q", default="0.5", show_default=True, help="IMM collision-frequency exponent.")
-@click.option("--accuracy", default=None, help="Target standard error of a2 (stop when reached).")
-@click.option("--samples", default=None, help="Stop after this many samples, relaxation included (one per about "
-              "two collisions per particle; an error bar needs 1000 after the relaxation) [default without "
-              "--accuracy: 2000].")
-@click.option("--particles", default="20000", show_default=True, help="Number of particles N.")
-@click.option("--seed", default="0", show_default=True, help="Random seed (same seed, same numbers).")
+@click.option("--q", default="0.5", show_default=True, help="IMM collision-frequency exponent, 0 to 4 (IHS: 1/2).")
+@click.option("--accuracy", default=None, help="Target standard error of a2: stop when reached (not with --samples).")
+@click.option("--samples", default=None, help=f"Stop after this many samples, relaxation included (one per about "
+              f"two collisions per particle; at least {MIN_SAMPLES}: an error bar needs 1000 after the relaxation) "
+              f"[default without --accuracy: 2000].")
+@click.option("--particles", default="20000", show_default=True, help="Number of particles N (1000 to 2e7).")
+@click.option("--seed", default="0", show_default=True, help="Random seed >= 0 (same seed, same numbers).")
 @click.option("--scheme", default="exact", show_default=True, help="exact, or split (naive baseline, needs --dt).")
-@click.option("--dt", default=None, help="Time step of the split scheme, units of 1/nu_s.")
-@click.option("--cache", "cache", default=None, help="Cache folder [default: $IMM_NS_CACHE or ./dsmc-cache].")
-@click.option("--resim", is_flag=True, help="Ignore a cached result.")
+@click.option("--dt", default=None, help="Time step of the split scheme only, units of 1/nu_s (1e-4 to 1).")
+@click.option("--cache", "cache", default=None, help=CACHE_HELP)
+@click.option("--resim", is_flag=True, help="Ignore a cached result (and any checkpoint).")
 @click.option("--format", "fmt", default="text", show_default=True, help="text or json.")
 def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, scheme, dt, cache, resim, fmt):
     """DSMC of the homogeneous driven Boltzmann equation at one point; prints a2 +- error and the theory."""
@@ -215,42 +277,69 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
     import math
 
     from .dsmc.simulate import MIN_TAIL, SimParams, check_sim_params
-    from .dsmc.sweep import run_point, stopping_rule
-    from .state import as_number, check_params
+    from .dsmc.sweep import graceful_interrupt, run_point, stopping_rule
+    from .state import as_number, check_model, check_params
     if fmt not in ("text", "json"):
         raise InputError(f"--format: unknown format {fmt!r}; allowed: text, json")
-    p = check_params(d, q, beta, xi, where="simulate")
+    check_model(model, "--model")
+    _check_ihs_q(model, q)
+    p = check_params(d, q, beta, xi, where="--")
+    if accuracy is not None and samples is not None:
+        raise InputError("--samples: cannot be combined with --accuracy (the run stops when the accuracy is reached); "
+                         "allowed: one of them")
     acc = None if accuracy is None else as_number(accuracy, "--accuracy")
-    if acc is not None and acc <= 0:
-        raise InputError(f"--accuracy: expected a number > 0, got {acc:g}")
+    if acc is not None and not 1e-7 <= acc <= 1:
+        raise InputError(f"--accuracy: expected a standard error in [1e-07, 1], got {acc:g}")
     ns = None if samples is None else as_number(samples, "--samples", integer=True)
-    if ns is not None and ns < 1:
-        raise InputError(f"--samples: expected an integer >= 1 (1000 or more for an error bar), got {ns}")
+    if ns is not None and not MIN_SAMPLES <= ns <= 10**8:
+        raise InputError(f"--samples: expected an integer in [{MIN_SAMPLES}, 1e8] ({MIN_TAIL} after the relaxation "
+                         f"give an error bar), got {ns}")
     params = check_sim_params(SimParams(
-        model=model, d=p.d, alpha=as_number(alpha, "--alpha"), xi=p.xi, beta=p.beta, q=p.q,
+        model=model, d=p.d, alpha=as_number(alpha, "--alpha"), xi=p.xi, beta=p.beta, q=0.5 if model == "ihs" else p.q,
         particles=as_number(particles, "--particles", integer=True), seed=as_number(seed, "--seed", integer=True),
         scheme=scheme, dt=None if dt is None else as_number(dt, "--dt")))
-    predicted = None
-    if acc is not None:
-        from .accuracy import predict
-        predicted = predict(model, params.particles, acc)
-        if predicted:
-            click.echo(f"expected: ~{predicted[1]:.3g} s ({predicted[0]:.2e} collisions) for a standard error of "
-                       f"{acc:g}, from the accuracy study's fit SE = c/sqrt(collisions) ({predicted[2]})", err=True)
     from .dsmc import cache as _cache
     rule = stopping_rule(acc, ns)
     hit = None if resim else _cache.load(params, rule, cache)
     cached = hit is not None
-    r = hit if cached else run_point(params, rule, cache, resim, progress=sys.stderr.isatty())
+    predicted = None
+    if acc is not None and not cached:
+        from .accuracy import predict
+        predicted = predict(model, params.particles, acc) if scheme == "exact" else None
+        if predicted is None:
+            click.echo(f"(no time forecast: the accuracy study has no fit for {model.upper()} with the {scheme} "
+                       f"scheme)", err=True)
+        elif predicted[1] > MAX_FORECAST_S:
+            raise InputError(f"--accuracy: a standard error of {acc:g} would take about {predicted[1]:.2g} s "
+                             f"({predicted[0]:.2g} collisions, from SE = c/sqrt(collisions)); allowed: a target "
+                             f"reachable within {MAX_FORECAST_S:.0f} s")
+        else:
+            click.echo(f"expected: ~{predicted[1]:.3g} s ({predicted[0]:.2e} collisions) for a standard error of "
+                       f"{acc:g}, from the accuracy study's fit SE = c/sqrt(collisions) ({predicted[2]})", err=True)
     if cached:
-        click.echo(f"(cached result from {_cache.cache_dir(cache)}; its wall time is that of the original run; "
-                   f"--resim reruns)", err=True)
+        r = hit
+        click.echo(f"(cached result, {_cache.where(params, rule, cache)}: the wall time shown is the original "
+                   f"run's; --resim reruns)", err=True)
+    else:
+        with graceful_interrupt():
+            try:
+                r = run_point(params, rule, cache, resim, progress=sys.stderr.isatty())
+            except KeyboardInterrupt:
+                raise SweepInterrupted(f"interrupted: checkpoint kept in {_cache.cache_dir(cache)}; run the same "
+                                       f"command again to resume") from None
+        if sys.stderr.isatty():
+            click.echo("", err=True)
+        again = r.get("resumed_from")
+        took = (f"this run: {r['wall_run_s']:.3g} s of simulation" + (f" (+ {r['compile_s']:.2g} s loading or "
+                f"compiling the kernels)" if r["compile_s"] >= 0.05 else ""))
+        if again:
+            click.echo(f"resumed from a checkpoint at sample {again['samples']} ({again['collisions']:.3e} "
+                       f"collisions, {again['wall_s']:.3g} s in earlier runs); {took}; total {r['wall_s']:.3g} s",
+                       err=True)
+        else:
+            click.echo(took + (f"; predicted/actual time {predicted[1] / r['wall_s']:.2f}"
+                               if predicted and r["wall_s"] > 0 else ""), err=True)
     r = {**r, "cached": cached}
-    if predicted and r["wall_s"] > 0:
-        click.echo(f"took {r['wall_s']:.3g} s ({r['collisions']:.2e} collisions): predicted/actual time "
-                   f"{predicted[1] / r['wall_s']:.2f}", err=True)
-    if sys.stderr.isatty():
-        click.echo("", err=True)
     if fmt == "json":               # strict JSON: a missing error (too few samples) or tau_int is null
         clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()}
         click.echo(_json.dumps(clean, indent=1, sort_keys=True, default=str, allow_nan=False))
@@ -287,7 +376,9 @@ def accuracy(quick, out, replot):
         except (OSError, KeyError, ValueError) as exc:
             raise InputError(f"--replot: cannot read the study's CSVs in {out}: {exc}") from None
         return
+    out = _check_out(out)                          # before minutes of measuring
     click.echo(study.run_study(out, quick), nl=False)
+    click.echo(f"wrote {', '.join(str(Path(out) / f) for f in study.OUTPUTS)}")
 
 
 if __name__ == "__main__":

@@ -7,3 +7,11 @@ class InputError(ValueError):
 
 class NoSteadyStateError(InputError):
     """The requested noise strength is below the threshold: gamma*_s < 0."""
+
+
+class SweepInterrupted(Exception):
+    """A DSMC sweep stopped by Ctrl-C with its checkpoints kept; the message says how to resume."""
+
+
+class MissingResultError(InputError):
+    """A DSMC result that was to be read (never simulated) is neither shipped nor cached."""

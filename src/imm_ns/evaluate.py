@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-from .errors import InputError, NoSteadyStateError
+from .errors import MissingResultError, NoSteadyStateError
 from .ihs import Q_HS
 from .transport import FREE_COOLING, coefficients
 from .variants import variant_name
@@ -13,12 +13,13 @@ SIM_FIELDS = (("", "a2"), ("_err", "a2_err"), ("_xi_reached", "xi_reached"), ("_
               ("_samples", "samples"))
 
 
-def evaluate(scene, sim="run", cache=None, resim=False, workers=None, scheduler=None):
+def evaluate(scene, sim="run", cache=None, resim=False, workers=None, scheduler=None, report=None):
     """Return (columns, meta): ``columns`` maps CSV column names to arrays (``alpha`` first).
 
     Each (model, d, q, beta, xi, variant) is computed once, however many
     quantities of it the scene plots. ``sim``: 'run' simulates the scene's DSMC series that are
     not cached, 'cache' uses cached results only (missing: an error), 'off' skips them.
+    ``report``: a function of one line of text, told about the DSMC points being simulated.
     """
     computed = {}
     fc = any(s.quantity in FREE_COOLING for s in scene.series)
@@ -39,12 +40,12 @@ def evaluate(scene, sim="run", cache=None, resim=False, workers=None, scheduler=
                           "q": Q_HS if s.model == "ihs" else p.q, "beta": p.beta, "xi": p.xi,
                           "variant": variant_name(s.variant)}
     if scene.simulated and sim != "off":
-        columns.update(_simulated(scene, sim, cache, resim, workers, scheduler, described))
+        columns.update(_simulated(scene, sim, cache, resim, workers, scheduler, described, report))
     meta = {"figure": scene.name, "config": scene.source, "columns": described}
     return columns, meta
 
 
-def _simulated(scene, sim, cache, resim, workers, scheduler, described):
+def _simulated(scene, sim, cache, resim, workers, scheduler, described, report=None):
     """The DSMC columns: value, error, xi reached, N and samples at the simulated alpha (NaN elsewhere)."""
     import numpy as np
 
@@ -64,11 +65,12 @@ def _simulated(scene, sim, cache, resim, workers, scheduler, described):
     out = {}
     for rule, group in by_rule.items():
         results = run_points([j[3] for j in group], json.loads(rule), cache, resim, workers, scheduler,
-                             only_cached=(sim == "cache"))
+                             only_cached=(sim == "cache"), report=report)
         for (stem, a, m, params), r in zip(group, results):
             if r is None:
-                raise InputError(f"{scene.source}: DSMC result for {m.model.upper()} d = {params.d} alpha = {a:g} "
-                                 "is not in the cache; run imm-ns plot " + scene.name)
+                raise MissingResultError(f"{scene.source}: DSMC result for {m.model.upper()} d = {params.d} "
+                                         f"alpha = {a:g} is neither shipped nor in the cache; run imm-ns plot "
+                                         + scene.name)
             for suffix, key in SIM_FIELDS:
                 col = out.setdefault(stem + suffix, np.full(len(scene.alpha), np.nan))
                 col[int(np.argmin(np.abs(scene.alpha - a)))] = r["params"]["particles"] if key == "particles" else r[key]

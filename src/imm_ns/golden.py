@@ -1,8 +1,9 @@
 """Golden files: regenerate every shipped figure's CSV and compare it with the committed one.
 
-Shared by ``imm-ns check`` and ``tests/test_golden.py``. Regeneration of the
-golden files themselves is only ever done on purpose, by
-``imm-ns check --regenerate`` (see README).
+Shared by ``imm-ns check`` and ``tests/test_golden.py``. The golden files ship with the package
+(``imm_ns/data/golden``, :data:`SHIPPED_GOLDEN`), so the check gives the same answer from any folder.
+Regenerating them is only ever done on purpose, by
+``imm-ns check --regenerate --golden src/imm_ns/data/golden`` (see README).
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from .evaluate import evaluate
 from .records import ATOL, RTOL, Mismatch, compare, read_csv, write_csv
 from .scene import builtin_names, load_builtin
 
-DEFAULT_GOLDEN = Path("tests") / "golden"
+SHIPPED_GOLDEN = Path(__file__).resolve().parent / "data" / "golden"
 WORST = 5
 
 
@@ -44,7 +45,7 @@ class Report:
 def regenerate_all(folder, cache=None):
     """Write every shipped figure's CSV into ``folder`` (the deliberate golden update).
 
-    DSMC series come from the cache only (committed in dsmc-cache/): checking never simulates.
+    DSMC series come from the shipped results or the cache only: checking never simulates.
     """
     paths = []
     for name in builtin_names():

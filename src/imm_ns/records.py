@@ -59,7 +59,7 @@ def format_csv(columns, meta):
     buf.write(",".join(names) + "\n")
     data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
     for row in data:
-        buf.write(",".join("%.17g" % v for v in row) + "\n")
+        buf.write(",".join("%.17g" % (v + 0.0) for v in row) + "\n")          # + 0.0: no "-0"
     return buf.getvalue()
 
 

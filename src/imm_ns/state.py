@@ -47,8 +47,9 @@ class Params:
 
 
 def check_params(d=3, q=0.5, beta=0.5, xi=1.0, where=""):
-    """Validate and normalize the parameters; ``where`` prefixes error messages."""
-    p = f"{where}: " if where else ""
+    """Validate and normalize the parameters; ``where`` prefixes error messages (``where="--"``:
+    the command line's option names, ``--d``, ``--q``, ...)."""
+    p = "--" if where == "--" else (f"{where}: " if where else "")
     d = as_number(d, f"{p}d", integer=True, what="an integer >= 2")
     if d < 2:
         raise InputError(f"{p}d: expected an integer >= 2, got {d}")

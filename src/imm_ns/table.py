@@ -1,6 +1,7 @@
 """``imm-ns table``: every coefficient of the chosen models on an alpha grid, as text, CSV or JSON."""
 from __future__ import annotations
 
+import csv
 import io
 import json
 import math
@@ -8,6 +9,7 @@ import math
 from . import __version__
 from .ihs import Q_HS
 from .transport import coefficients
+from .variants import ERRATA, parse_variant, variant_name
 
 COLUMNS = ("model", "d", "q", "beta", "xi", "alpha", "a2", "Delta", "eta", "eta_ratio",
            "kappa", "kappa_ratio", "mu", "eD")
@@ -19,12 +21,14 @@ def table_rows(models, alpha, p, variant="derived"):
     """One dict per (model, alpha) with :data:`COLUMNS` and :data:`EXTRA`."""
     rows = []
     for model in models:
-        c = coefficients(model, alpha, d=p.d, q=p.q, beta=p.beta, xi=p.xi, variant=variant)
+        own = variant if variant in ("derived", "printed") else \
+            variant_name(e for e in parse_variant(variant) if ERRATA[e][0] == model)     # the errata applied
+        c = coefficients(model, alpha, d=p.d, q=p.q, beta=p.beta, xi=p.xi, variant=own)
         q = Q_HS if model == "ihs" else p.q
         for k, a in enumerate(alpha):
             row = {"model": model, "d": p.d, "q": q, "beta": p.beta, "alpha": float(a)}
-            row.update({name: float(c[name][k]) for name in COLUMNS + EXTRA if name in c})
-            row["variant"] = variant
+            row.update({name: float(c[name][k]) + 0.0 for name in COLUMNS + EXTRA if name in c})   # no -0
+            row["variant"] = own
             rows.append({name: row[name] for name in COLUMNS + EXTRA})
     return rows
 
@@ -37,9 +41,9 @@ def render_table(rows, fmt, p, variant):
     if fmt == "csv":
         buf = io.StringIO()
         names = COLUMNS + EXTRA
-        buf.write(",".join(names) + "\n")
-        for r in rows:
-            buf.write(",".join(r[n] if isinstance(r[n], str) else repr(r[n]) for n in names) + "\n")
+        w = csv.writer(buf, lineterminator="\n")           # quotes a variant such as "E1,E3"
+        w.writerow(names)
+        w.writerows([r[n] if isinstance(r[n], str) else repr(r[n]) for n in names] for r in rows)
         return buf.getvalue()
     head = (f"# imm-ns {__version__}: steady states, d = {p.d}, q = {p.q:g} (IMM; IHS uses 1/2), "
             f"beta = {p.beta:g}, xi*_s = {p.xi if isinstance(p.xi, str) else format(p.xi, 'g')}, variant = {variant}\n")

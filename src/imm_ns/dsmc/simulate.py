@@ -27,6 +27,7 @@ import hashlib
 import json
 import math
 import os
+import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -43,6 +44,26 @@ SCHEMES = ("exact", "split")
 BATCHES = 20
 MIN_BATCH = 50                   # samples per batch at least: shorter batches miss a weak, long correlation tail
 MIN_TAIL = BATCHES * MIN_BATCH
+
+_STOP = threading.Event()
+
+
+class Interrupted(KeyboardInterrupt):
+    """A run stopped on request (Ctrl-C, SIGTERM) after saving its checkpoint."""
+
+
+def request_stop(*_):
+    """Ask every running :class:`Simulation` of this process to checkpoint and stop after its
+    current chunk (a few milliseconds): usable as a signal handler."""
+    _STOP.set()
+
+
+def clear_stop():
+    _STOP.clear()
+
+
+def stop_requested():
+    return _STOP.is_set()
 
 
 @dataclass(frozen=True)
@@ -63,22 +84,47 @@ class SimParams:
         return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
-def check_sim_params(p):
-    check_model(p.model, "--model")
+MIN_PARTICLES = 1000             # the O(1/N) bias of a2 (about -0.2/N) is then below 2e-4
+MAX_PARTICLES = 20_000_000       # about 2 GB at its peak (d = 3): several fit a 24 GB machine
+MAX_Q = 4.0                      # nu ~ T^q: beyond, T^q of the fluctuating temperature overflows
+DT_RANGE = (1e-4, 1.0)           # split scheme, units of 1/nu_s: below 1e-4 a run needs 1e4 steps per chunk
+MAX_SEED = 2**63 - 1
+
+
+def check_sim_params(p, where=None):
+    """Validate one DSMC point; errors name ``--option`` (command line) or ``<where>.key`` (a config)."""
+    def at(key):
+        return f"--{key}" if where is None else f"{where}.{key}"
+    check_model(p.model, at("model"))
     if p.d < 2:
-        raise InputError(f"--d: expected an integer >= 2, got {p.d}")
+        raise InputError(f"{at('d')}: expected an integer >= 2, got {p.d}")
     if not 0 <= p.alpha <= 1:
-        raise InputError(f"--alpha: alpha must lie in [0, 1], got {p.alpha:g}")
-    if p.particles < 2:
-        raise InputError(f"--particles: expected an integer >= 2, got {p.particles}")
+        raise InputError(f"{at('alpha')}: alpha must lie in [0, 1], got {p.alpha:g}")
+    if not MIN_PARTICLES <= p.particles <= MAX_PARTICLES:
+        raise InputError(f"{at('particles')}: expected an integer in [{MIN_PARTICLES}, {MAX_PARTICLES:.0e}] (fewer "
+                         f"particles bias a2 by about -0.2/N; more do not fit in memory), got {p.particles:g}")
+    if not 0 <= p.seed <= MAX_SEED:
+        raise InputError(f"{at('seed')}: expected an integer in [0, 2**63 - 1], got {p.seed}")
     if p.scheme not in SCHEMES:
-        raise InputError(f"--scheme: unknown scheme {p.scheme!r}; allowed: {', '.join(SCHEMES)}")
-    if p.scheme == "split" and (p.model != "imm" or not p.dt or p.dt <= 0):
-        raise InputError("--scheme split: IMM only, and needs --dt > 0")
-    if p.beta < 0 or p.q < 0:
-        raise InputError("--beta/--q: expected numbers >= 0")
+        raise InputError(f"{at('scheme')}: unknown scheme {p.scheme!r}; allowed: {', '.join(SCHEMES)}")
+    if p.scheme == "split":
+        if p.model != "imm" or p.dt is None:
+            raise InputError(f"{at('scheme')} split: IMM only, and needs --dt (allowed: {DT_RANGE[0]:g} to "
+                             f"{DT_RANGE[1]:g}, units of 1/nu_s)")
+        if not DT_RANGE[0] <= p.dt <= DT_RANGE[1]:
+            raise InputError(f"{at('dt')}: expected a time step in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] (units of "
+                             f"1/nu_s), got {p.dt:g}")
+    elif p.dt is not None:
+        raise InputError(f"{at('dt')}: a time step is used by the split scheme only; allowed: --dt with "
+                         f"--scheme split, or no --dt")
+    if p.beta < 0:
+        raise InputError(f"{at('beta')}: expected a number >= 0, got {p.beta:g}")
+    if not 0 <= p.q <= MAX_Q:
+        raise InputError(f"{at('q')}: expected a number in [0, {MAX_Q:g}] for the DSMC, got {p.q:g}")
+    if p.model == "ihs" and p.q != 0.5:
+        raise InputError(f"{at('q')}: inelastic hard spheres have q = 1/2 fixed, got {p.q:g}")
     if p.xi != THRESHOLD and p.beta == 0:
-        raise InputError("--xi: beta = 0 (stochastic thermostat) fixes xi*_s = zeta*_s; use --xi threshold")
+        raise InputError(f"{at('xi')}: beta = 0 (stochastic thermostat) fixes xi*_s = zeta*_s; use --xi threshold")
     return p
 
 
@@ -196,6 +242,30 @@ class Simulation:
             self._load()
         else:
             self._fresh()
+        self.resumed_from = ({"samples": len(self.a2s), "collisions": int(self.collisions), "wall_s": self.wall}
+                             if self.a2s else None)
+        self.compile_s = self._warmup()
+        self.wall_run = 0.0
+
+    def _warmup(self):
+        """Compile (or load from numba's cache) every kernel the run calls, on a 4-particle copy of
+        the state, so that the run's wall time is simulation time only. Returns the seconds taken."""
+        t0 = time.perf_counter()
+        d = self.p.d
+        s = particle_state(4, d)
+        s[...] = self.s[:4] if self.p.particles >= 4 else 0.0
+        st = self.st.copy()
+        if self.p.scheme == "split":
+            e = np.zeros(0, dtype=np.int64)
+            self.k.split_step(s[:, :d], 0.1, 0, e, e, np.zeros((0, d)), np.zeros((4, d)), self.p.alpha,
+                              self.gamma, self.xi2)
+            self.k.conditional_moments(s, self.k.dims(d), 0.0, 1.0, 0.0, 0.0)
+        else:
+            self.k.exact_chunk(s, self.k.dims(d), 0.0, 1.0, 1.0, 1, st, self.p.alpha, self.gamma, self.xi2,
+                               self.p.model == "ihs", 10.0)
+            self.k.exponentials(st, 1)
+            self.k.conditional_moments(s, self.k.dims(d), 0.0, 1.0, self.gamma, self.xi2)
+        return time.perf_counter() - t0
 
     # --- state ------------------------------------------------------------
     @property
@@ -299,6 +369,8 @@ class Simulation:
         """Run chunks until the a2 standard error <= accuracy, or max_samples, or max_seconds.
 
         ``stop_after_chunks`` stops early (after a checkpoint) as if killed: used by the resume test.
+        :func:`request_stop` (a signal handler) makes it save its checkpoint after the current chunk
+        and raise :class:`Interrupted`.
         """
         if accuracy is None and max_samples is None and max_seconds is None:
             max_samples = 2000
@@ -326,7 +398,13 @@ class Simulation:
                 if self.checkpoint:
                     self._save()
                 return None
+            if _STOP.is_set():                # Ctrl-C / SIGTERM: the state is consistent between chunks
+                self.wall_run = time.perf_counter() - start
+                if self.checkpoint:
+                    self._save()
+                raise Interrupted(f"stopped after {len(self.a2s)} samples")
         self.wall = wall0 + time.perf_counter() - start
+        self.wall_run = time.perf_counter() - start
         if self.checkpoint:
             self._save()
         return self.result()
