@@ -136,9 +136,15 @@ def _worker_run(params, stopping, folder, resim):
 
 
 def _stop_pool(pool, futures):
-    for f in futures:
-        f.cancel()
-    procs = list(getattr(pool, "_processes", {}).values())
+    """Cancel what has not started, then SIGTERM every worker: each running simulation saves its
+    checkpoint after its current chunk and the worker exits; stragglers are killed after
+    STOP_GRACE_S. (Cancelling through ``shutdown`` first lets the executor drop the cancelled items,
+    so its broken-pool handler does not trip over them.)"""
+    procs = list((getattr(pool, "_processes", None) or {}).values())      # shutdown() forgets them
+    pool.shutdown(wait=False, cancel_futures=True)
+    deadline = time.monotonic() + 0.5
+    while time.monotonic() < deadline and not all(f.cancelled() or f.running() or f.done() for f in futures):
+        time.sleep(0.01)
     for p in procs:
         try:
             os.kill(p.pid, signal.SIGTERM)
@@ -150,7 +156,6 @@ def _stop_pool(pool, futures):
     for p in procs:
         if p.is_alive():
             p.kill()
-    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def check_workers(workers, where="--workers"):
@@ -209,7 +214,8 @@ def run_points(points, stopping, folder=None, resim=False, workers=None, schedul
                 _run_pool(points, todo, stopping, folder, resim, workers, finished)
     except KeyboardInterrupt:
         raise SweepInterrupted(f"interrupted: {done} of {len(todo)} DSMC points finished; the checkpoints of the "
-                               f"others are kept in {where}; run the same command again to resume") from None
+                               f"others are kept in {where}; run the same command again"
+                               + (" without --resim" if resim else "") + " to resume") from None
     return results
 
 

@@ -1,0 +1,118 @@
+"""Ctrl-C and kills during a multi-process DSMC sweep: every worker stops within seconds, the
+checkpoints are kept, the message says how to resume, and the rerun resumes and says so.
+
+Each test runs ``imm-ns plot`` in its own session (process group), as a terminal would, and finds
+the workers by the unique cache path in their command line (forked workers share the parent's).
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc and process groups")
+
+CONFIG = """figure: sweep
+params: {q: 0.5, beta: 0.5, xi: 0.62}
+alpha: {start: 0.0, stop: 1.0, num: 11}
+panels: [{d: 3}]
+series: [{model: imm, quantity: a2}]
+simulated:
+  - {model: imm, alpha: [0.2, 0.4, 0.6, 0.8], particles: 20000, seed: 5, accuracy: 1.0e-6}
+"""
+
+
+def _procs_with(token):
+    """PIDs of live processes whose command line contains ``token``."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+                state = [ln for ln in (d / "status").read_text().splitlines() if ln.startswith("State:")]
+            except OSError:
+                continue
+            if token in cmd and not (state and "Z" in state[0]):
+                out.append(int(d.name))
+    return out
+
+
+class Run:
+    """``imm-ns plot`` of the sweep config in its own session; stderr goes to a file read by ``err``."""
+
+    def __init__(self, tmp_path, *extra):
+        cfg = tmp_path / "sweep.yaml"
+        cfg.write_text(CONFIG)
+        self.cache = tmp_path / "cache"
+        self.log = tmp_path / f"stderr-{time.monotonic_ns()}.txt"
+        env = {**os.environ, "IMM_NS_CHECKPOINT_EVERY": "5"}
+        cmd = [sys.executable, "-m", "imm_ns.cli", "plot", "--config", str(cfg), "--out", str(tmp_path / "out"),
+               "--workers", "2", "--cache", str(self.cache), *extra]
+        with open(self.log, "w") as fh:
+            self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=fh, start_new_session=True)
+        t0 = self.mtimes()
+        deadline = time.time() + 120           # running: both workers have written a (fresh) checkpoint
+        while time.time() < deadline and not (len(self.mtimes()) == 2 and all(
+                self.mtimes()[k] > t0.get(k, 0) for k in self.mtimes())):
+            time.sleep(0.05)
+        assert len(self.mtimes()) == 2, "the two workers wrote no checkpoints: " + self.err
+
+    def mtimes(self):
+        return {p.name: p.stat().st_mtime_ns for p in self.cache.glob("*.ckpt.npz")}
+
+    @property
+    def err(self):
+        return self.log.read_text()
+
+    def interrupt(self):
+        """Ctrl-C as a terminal sends it (to the whole process group); returns the seconds to exit."""
+        t0 = time.monotonic()
+        os.killpg(self.proc.pid, signal.SIGINT)
+        self.proc.wait(timeout=30)
+        return time.monotonic() - t0
+
+
+def test_ctrl_c_stops_every_worker_and_the_rerun_resumes(tmp_path):
+    run = Run(tmp_path)
+    before = run.mtimes()
+    took = run.interrupt()
+    assert took < 5, f"took {took:.1f} s to stop"
+    err = run.err
+    assert run.proc.returncode == 130, err
+    assert "interrupted" in err and "run the same command again to resume" in err and str(run.cache) in err
+    assert "Traceback" not in err, err
+    time.sleep(0.5)
+    assert _procs_with(str(run.cache)) == [], "workers still running after the command returned"
+    after = run.mtimes()
+    assert set(after) == set(before) and all(after[k] >= before[k] for k in after)   # kept (and refreshed)
+    assert not list(run.cache.glob("*.json")), "an interrupted point was stored as a result"
+    assert not (tmp_path / "out").exists(), "an interrupted plot wrote its outputs"
+    # the rerun says it resumes, from the checkpoints just kept
+    again = Run(tmp_path)
+    again.interrupt()
+    assert "2 of them resumed from their checkpoints" in again.err, again.err
+
+
+def test_resim_interrupt_says_to_drop_resim(tmp_path):
+    """--resim discards checkpoints, so rerunning it would not resume: the message says so."""
+    run = Run(tmp_path, "--resim")
+    run.interrupt()
+    assert run.proc.returncode == 130 and "again without --resim to resume" in run.err, run.err
+
+
+def test_workers_exit_when_the_parent_is_killed(tmp_path):
+    run = Run(tmp_path)
+    workers = [p for p in _procs_with(str(run.cache)) if p != run.proc.pid]
+    assert len(workers) == 2, workers
+    run.proc.send_signal(signal.SIGKILL)                   # the parent alone, no chance to clean up
+    run.proc.wait()
+    deadline = time.time() + 10
+    while time.time() < deadline and _procs_with(str(run.cache)):
+        time.sleep(0.1)
+    assert _procs_with(str(run.cache)) == [], "orphaned workers kept running"
+    assert len(run.mtimes()) == 2                           # each saved its checkpoint on the way out
