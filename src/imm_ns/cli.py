@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
 import warnings
 from pathlib import Path
 
@@ -45,8 +46,9 @@ class _Group(click.Group):
         except click.UsageError as exc:
             msg = exc.format_message()
             if exc.ctx is not None and exc.ctx.parent is None and msg.startswith("No such command"):
-                _fail(f"{msg.rstrip('.')}; allowed commands: {', '.join(sorted(self.commands))} "
-                      f"(see imm-ns --help)")
+                name, _, hint = msg.partition(". Did you mean ")
+                _fail(f"{name.rstrip('.')}" + (f" (did you mean {hint.rstrip('?')}?)" if hint else "")
+                      + f"; allowed commands: {', '.join(sorted(self.commands))} (see imm-ns --help)")
             cmd = f"imm-ns {exc.ctx.info_name} --help" if exc.ctx and exc.ctx.parent else "imm-ns --help"
             _fail(f"{msg} (see {cmd} for the allowed options)")
         except OSError as exc:
@@ -79,11 +81,15 @@ def _check_out(out, where="--out"):
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"{where}: {out} exists and is not a folder")
-    probe = out
+    probe = out.absolute()
     while not probe.exists():
         probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
-        raise InputError(f"{where}: cannot write into {out} ({probe} is not a writable folder)")
+    try:                                           # a real trial (permission bits do not stop root)
+        if not probe.is_dir():
+            raise NotADirectoryError(str(probe))
+        os.rmdir(tempfile.mkdtemp(prefix=".imm-ns-probe.", dir=probe))
+    except OSError:
+        raise InputError(f"{where}: cannot write into {out} ({probe} is not a writable folder)") from None
     return out
 
 
