@@ -1,7 +1,7 @@
 """Long DSMC runs (not a test): IMM against the exact (3.13), per point within 2 sigma, and IHS against (b7).
 
 IMM at alpha in {0.2, 0.5, 0.8}, d in {2, 3}, xi*_s in {0.62, 1}; N = 10^5, target error 1e-4.
-Results go to the DSMC cache (dsmc-cache/) and figures/dsmc_validation.csv; prints a markdown table.
+Results go to the DSMC cache (per-user, or $IMM_NS_CACHE) and figures/dsmc_validation.csv; prints a markdown table.
 Run: python benchmarks/dsmc_validation.py [--workers 2]
 """
 import sys

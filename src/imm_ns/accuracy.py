@@ -216,7 +216,20 @@ def replot(out="figures"):
     return f"redrew {Path(out) / 'accuracy_dsmc.png'}, {Path(out) / 'accuracy_numerics.png'} from their CSVs\n"
 
 
+def _n_tex(n):
+    e = int(round(math.log10(n)))
+    return rf"10^{{{e}}}" if n == 10**e else f"{n:g}"
+
+
+# one colour per (model, scheme, N), IHS dashed: no two close hues (red and brown were confused)
+_STYLE = {("imm", "exact", 10_000): ("C0", "-"), ("imm", "exact", 100_000): ("C1", "-"),
+          ("imm", "exact", 1_000_000): ("C4", "-"), ("imm", "split dt=0.1", 10_000): ("C2", "-"),
+          ("ihs", "exact", 10_000): ("k", "--"), ("ihs", "exact", 100_000): ("C3", "--")}
+
+
 def _plot_dsmc(out, runs):
+    """Error of a2 against CPU time: one panel per alpha (the runs are single-process, so wall time
+    is the same to within the machine's noise: accuracy_dsmc.csv holds both)."""
     from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -226,41 +239,40 @@ def _plot_dsmc(out, runs):
     from .draw import RC
     alphas = sorted({a for m, _, _, a, _ in runs})
     with rc_context(RC):
-        fig = Figure(figsize=(3.3 * len(alphas), 6.6), layout="constrained")
+        fig = Figure(figsize=(3.3 * len(alphas), 3.9), layout="constrained")
         FigureCanvasAgg(fig)
-        axes = fig.subplots(2, len(alphas), squeeze=False)
-        styles = {}
+        axes = fig.subplots(1, len(alphas), squeeze=False)[0]
+        extra = iter(f"C{k}" for k in range(5, 10))
         for model, scheme, n, a, rows in runs:
             if not rows:
                 continue
-            col = alphas.index(a)
-            key = (model, scheme, n)
-            color = styles.setdefault(key, f"C{len(styles)}")
-            for row_i, tkey in enumerate(("cpu_s", "wall_s")):
-                ax = axes[row_i, col]
-                t = np.array([r[tkey] for r in rows])
-                se = np.array([r["a2_err"] for r in rows])
-                ax.loglog(t, se, "-", color=color, label=f"{model.upper()} {scheme}, N={n:.0e}: std. error")
-                if model == "imm":
-                    ae = np.array([max(r["abs_err"], 1e-7) for r in rows])
-                    ax.loglog(t, ae, "o", ms=3, mfc="none", color=color, label=f"|a2 - (3.13)|, N={n:.0e} {scheme}")
-        for row_i, (tkey, tlabel) in enumerate((("cpu_s", "CPU time (s)"), ("wall_s", "wall time (s)"))):
-            for col, a in enumerate(alphas):
-                ax = axes[row_i, col]
-                first = next((rows for m, sc, n, aa, rows in runs if m == "imm" and sc == "exact" and aa == a and rows), None)
-                if first:      # the statistical law, anchored at the first IMM point
-                    t0, e0 = first[0][tkey], first[0]["a2_err"]
-                    ts = np.geomspace(t0, ax.get_xlim()[1], 10)
-                    ax.loglog(ts, e0 * np.sqrt(t0 / ts), "k:", lw=0.8, label=r"$\propto t^{-1/2}$")
-                ax.set_xlabel(tlabel)
-                ax.xaxis.set_minor_formatter(NullFormatter())     # less than a decade: minor labels overlap
-                ax.set_ylabel(r"error of $a_{2,\mathrm{s}}$")
-                ax.set_title(rf"$\alpha={a}$, $d=3$, $\xi^*_\mathrm{{s}}=0.62$", fontsize=9)
-        handles, labels = axes[0, len(alphas) // 2].get_legend_handles_labels()
+            ax = axes[alphas.index(a)]
+            color, ls = _STYLE.get((model, scheme, n)) or (next(extra), "-")
+            what = rf"{model.upper()}, $N={_n_tex(n)}$" + (
+                rf", split $\Delta t={scheme.partition('=')[2]}/\nu_\mathrm{{s}}$" if scheme.startswith("split") else "")
+            t = np.array([r["cpu_s"] for r in rows])
+            ax.loglog(t, [r["a2_err"] for r in rows], ls, color=color, label=what + ": std. error")
+            if model == "imm":
+                ae = np.array([max(r["abs_err"], 1e-7) for r in rows])
+                ax.loglog(t, ae, "o", ms=3, mfc="none", color=color,
+                          label=what + r": $|a_2 - a_2^{(3.13)}|$")
+        for col, a in enumerate(alphas):
+            ax = axes[col]
+            first = next((rows for m, sc, n, aa, rows in runs if m == "imm" and sc == "exact" and aa == a and rows), None)
+            if first:      # the statistical law, anchored at the first IMM point
+                t0, e0 = first[0]["cpu_s"], first[0]["a2_err"]
+                ts = np.geomspace(t0, ax.get_xlim()[1], 10)
+                ax.loglog(ts, e0 * np.sqrt(t0 / ts), "k:", lw=0.8, label=r"$\propto t^{-1/2}$")
+            ax.set_xlabel("CPU time (s)")
+            ax.xaxis.set_minor_formatter(NullFormatter())     # less than a decade: minor labels overlap
+            ax.set_ylabel(r"error of $a_{2,\mathrm{s}}$")
+            ax.set_title(rf"$\alpha={a}$, $d=3$, $\xi^*_\mathrm{{s}}=0.62$", fontsize=9)
         seen = {}
-        for h, lab in zip(handles, labels):
-            seen.setdefault(lab, h)
-        fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncol=min(3, len(alphas)), fontsize=7)
+        for ax in axes:
+            for h, lab in zip(*ax.get_legend_handles_labels()):
+                seen.setdefault(lab, h)
+        fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncol=min(3, max(1, len(alphas))),
+                   fontsize=7)
         fig.savefig(out / "accuracy_dsmc.png", dpi=150)
 
 
@@ -271,7 +283,7 @@ def _plot_numerics(out, num):
 
     from .draw import RC
     with rc_context(RC):
-        fig = Figure(figsize=(7.0, 2.9), layout="constrained")
+        fig = Figure(figsize=(7.0, 3.6), layout="constrained")
         FigureCanvasAgg(fig)
         ax1, ax2 = fig.subplots(1, 2)
         groups = {}
@@ -289,7 +301,7 @@ def _plot_numerics(out, num):
         ax1.set_ylabel("error vs 50-digit reference")
         ax2.set_xlabel("time per evaluation (s)")
         ax2.set_ylabel("error vs 50-digit reference")
-        ax1.legend(fontsize=6)
+        fig.legend(*ax1.get_legend_handles_labels(), loc="outside lower center", ncol=2, fontsize=7)
         fig.savefig(out / "accuracy_numerics.png", dpi=150)
 
 

@@ -10,7 +10,7 @@ series:
   - {model: imm, quantity: a2, label: "IMM, Eq. (3.13)", style: {color: k, linestyle: "-"}}
   - {model: ihs, quantity: a2, label: "IHS, Eq. (b7)", style: {color: k, linestyle: "--"}}
 # DSMC symbols (circles IMM, squares IHS): run by `imm-ns plot fig1` when not in the cache
-# (dsmc-cache/, committed), stopped when the standard error of a2 reaches `accuracy`.
+# (shipped with imm-ns in imm_ns/data/dsmc), stopped when the standard error of a2 reaches `accuracy`.
 simulated:
   - {model: imm, alpha: [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9], accuracy: 2.0e-4, particles: 100000, seed: 1,
      label: "DSMC, IMM"}
