@@ -108,27 +108,33 @@ def threshold_noise(alpha, d):
     return cooling_rate(alpha, d, kurtosis_threshold(alpha, d))
 
 
-def drag_steady(alpha, d, xi):
-    r"""Steady reduced drag :math:`\gamma^*_s = (\xi^*_s-\zeta^*_s)/2`, Eq. (3.9.1) with (b6)-(b7)."""
+def drag_steady(alpha, d, xi, zeta=None):
+    r"""Steady reduced drag :math:`\gamma^*_s = (\xi^*_s-\zeta^*_s)/2`, Eq. (3.9.1) with (b6)-(b7).
+
+    ``zeta`` (:math:`\zeta^*_s` of (b6) at the :math:`a_{2,s}` of (b7)) is computed if not given.
+    """
     xi = _f(xi)
-    return (xi - cooling_rate(alpha, d, kurtosis_steady(alpha, d, xi))) / 2
+    zeta = cooling_rate(alpha, d, kurtosis_steady(alpha, d, xi)) if zeta is None else _f(zeta)
+    return (xi - zeta) / 2
 
 
-def theta_steady(alpha, d, xi):
+def theta_steady(alpha, d, xi, gamma=None):
     r"""Steady bath parameter :math:`\theta_s = \gamma^*_s\xi_s^{*-1/3}` (Eq. 4.11 with q = 1/2).
 
     The printed (b10) has :math:`\xi_s^{*+1/3}` (errata E3). 0 where
-    :math:`\gamma^*_s = 0`.
+    :math:`\gamma^*_s = 0`. ``gamma`` (:func:`drag_steady`) is computed if not given.
     """
-    g, xi = drag_steady(alpha, d, xi), _f(xi)
+    g = drag_steady(alpha, d, xi) if gamma is None else _f(gamma)
+    xi = _f(xi)
     with np.errstate(divide="ignore", invalid="ignore"):
         out = g * xi ** (-1 / 3)
     return np.where(g == 0, 0.0, out)
 
 
-def theta_steady_printed(alpha, d, xi):
+def theta_steady_printed(alpha, d, xi, gamma=None):
     r"""Printed Eq. (b10): :math:`\theta_s = \frac{\xi^*_s-\zeta^*_s}{2}\xi_s^{*1/3}` (errata E3)."""
-    return drag_steady(alpha, d, xi) * _f(xi) ** (1 / 3)
+    g = drag_steady(alpha, d, xi) if gamma is None else _f(gamma)
+    return g * _f(xi) ** (1 / 3)
 
 
 # --- collision frequencies (b4), (b5), (b12) ------------------------------
@@ -177,12 +183,13 @@ def nu_gamma_printed(alpha, d):
 
 # --- derivatives of a2, (b8)-(b9) --------------------------------------------
 
-def _b8_base(alpha, d):
+def _b8_base(alpha, d, slope=None):
     a, d = _f(alpha), _f(d)
-    return 19 / (32 * d) * (1 - a) * (1 + a) - _mu4_half_slope(a, d)
+    slope = _mu4_half_slope(a, d) if slope is None else _f(slope)
+    return 19 / (32 * d) * (1 - a) * (1 + a) - slope
 
 
-def kurtosis_xi_derivative(alpha, d, xi):
+def kurtosis_xi_derivative(alpha, d, xi, a2=None, gamma=None, slope=None):
     r""":math:`\Delta_\xi = (\partial a_2/\partial\xi^*)_s` of IHS, Eq. (b8) (linearized).
 
     .. math:: \Delta_\xi = a_{2,s}\Big/\left\{\frac{19}{32d}(1-\alpha^2)
@@ -193,21 +200,32 @@ def kurtosis_xi_derivative(alpha, d, xi):
     (b8) writes :math:`2\beta T^*_s` as
     :math:`(2^{5/2}/(d+2))^{2/3}\theta_s\xi_s^{*-2/3}`, which equals it only
     with GCV13's normalization of :math:`\theta` (errata E3).
+
+    ``a2`` (b7), ``gamma`` (:func:`drag_steady`) and ``slope`` (the bracket :math:`S` of (b8)
+    over :math:`2d(d+2)`, :func:`_mu4_half_slope`) are computed if not given.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
-    den = _b8_base(a, d) - (xi + 2 * drag_steady(a, d, xi)) / 4
-    return kurtosis_steady(a, d, xi) / den
+    a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
+    gamma = drag_steady(a, d, xi) if gamma is None else _f(gamma)
+    den = _b8_base(a, d, slope) - (xi + 2 * gamma) / 4
+    return a2 / den
 
 
-def kurtosis_xi_derivative_printed(alpha, d, xi):
-    r"""Printed Eq. (b8) with the printed :math:`\theta_s` of (b10) (errata E3)."""
+def kurtosis_xi_derivative_printed(alpha, d, xi, a2=None, theta=None, slope=None):
+    r"""Printed Eq. (b8) with the printed :math:`\theta_s` of (b10) (errata E3).
+
+    ``a2`` (b7), ``theta`` (the printed (b10), :func:`theta_steady_printed`) and ``slope``
+    (:func:`_mu4_half_slope`) are computed if not given.
+    """
     a, d, xi = _f(alpha), _f(d), _f(xi)
+    a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
+    theta = theta_steady_printed(a, d, xi) if theta is None else _f(theta)
     # (1 + c theta xi^(-2/3)) xi / 4 written as (xi + c theta xi^(1/3)) / 4: no 0 * inf at xi = 0
-    den = _b8_base(a, d) - (xi + _theta_factor(d) * theta_steady_printed(a, d, xi) * xi ** (1 / 3)) / 4
-    return kurtosis_steady(a, d, xi) / den
+    den = _b8_base(a, d, slope) - (xi + _theta_factor(d) * theta * xi ** (1 / 3)) / 4
+    return a2 / den
 
 
-def kurtosis_xi_derivative_quadratic(alpha, d, xi):
+def kurtosis_xi_derivative_quadratic(alpha, d, xi, a2=None, gamma=None, slope=None):
     r""":math:`\Delta_\xi` of IHS keeping the quadratic term dropped in (b8).
 
     The first-Sonine moment equation for unsteady states (the IHS analogue
@@ -221,34 +239,42 @@ def kurtosis_xi_derivative_quadratic(alpha, d, xi):
     with :math:`S` the bracket of (b8). Dropping :math:`\Delta^2` gives (b8).
     The root that tends to (b8) is taken, in the cancellation-free form
     :math:`\Delta = -2C/(B+\mathrm{sgn}(B)\sqrt{B^2-4AC})`; NaN where the
-    discriminant is negative (no real root).
+    discriminant is negative (no real root). ``a2``, ``gamma`` and ``slope`` as in
+    :func:`kurtosis_xi_derivative`.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
+    a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
+    gamma = drag_steady(a, d, xi) if gamma is None else _f(gamma)
+    slope = _mu4_half_slope(a, d) if slope is None else _f(slope)
     z0 = (1 - a) * (1 + a) / (2 * d)
     qa = 9 * z0 * xi / 32
-    qb = xi / 2 + drag_steady(a, d, xi) - 19 / 8 * z0 + 2 * _mu4_half_slope(a, d)
-    qc = 2 * kurtosis_steady(a, d, xi)
+    qb = xi / 2 + gamma - 19 / 8 * z0 + 2 * slope
+    qc = 2 * a2
     with np.errstate(invalid="ignore"):
         root = np.sqrt(qb**2 - 4 * qa * qc)
     return -2 * qc / (qb + np.copysign(root, qb))
 
 
-def theta_denominator(alpha, d, xi, delta=None):
+def theta_denominator(alpha, d, xi, delta=None, a2=None, zeta=None, slope=None):
     r"""Denominator of Eq. (b9).
 
     .. math:: D_\theta = \frac{3}{16d}(1-\alpha^2)\left(1+a_{2,s}-\frac34\xi^*_s\Delta_\xi\right)
         +2(\zeta^*_s-\xi^*_s)-\frac{1-\alpha^2}{d(d+2)}
         \left[\frac{3}{32}(10d+39+10\alpha^2)+\frac{d-1}{1-\alpha}\right]
+
+    ``delta`` (b8), ``a2`` (b7), ``zeta`` (b6) and ``slope`` (:func:`_mu4_half_slope`) are
+    computed if not given.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
-    a2 = kurtosis_steady(a, d, xi)
-    delta = kurtosis_xi_derivative(a, d, xi) if delta is None else _f(delta)
-    zeta = cooling_rate(a, d, a2)
+    a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
+    delta = kurtosis_xi_derivative(a, d, xi, a2) if delta is None else _f(delta)
+    zeta = cooling_rate(a, d, a2) if zeta is None else _f(zeta)
+    slope = _mu4_half_slope(a, d) if slope is None else _f(slope)
     return (3 / (16 * d) * (1 - a) * (1 + a) * (1 + a2 - 0.75 * xi * delta)
-            + 2 * (zeta - xi) - 2 * _mu4_half_slope(a, d))
+            + 2 * (zeta - xi) - 2 * slope)
 
 
-def kurtosis_theta_derivative(alpha, d, xi, delta=None):
+def kurtosis_theta_derivative(alpha, d, xi, delta=None, d_theta=None):
     r""":math:`(\partial a_2/\partial\theta)_s` of IHS, from Eq. (b9), in this paper's :math:`\theta`.
 
     (b9) gives :math:`\Delta_\theta = \frac{1}{1+q}(\partial a_2/\partial\theta)_s`
@@ -258,86 +284,114 @@ def kurtosis_theta_derivative(alpha, d, xi, delta=None):
 
     .. math:: \left(\frac{\partial a_2}{\partial\theta}\right)_s
               = \frac32\,\frac{2\,\xi_s^{*4/3}\Delta_\xi}{D_\theta}
+
+    ``delta`` (b8) and ``d_theta`` (:func:`theta_denominator`) are computed if not given.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
     delta = kurtosis_xi_derivative(a, d, xi) if delta is None else _f(delta)
-    return (1 + Q_HS) * 2 * xi ** (4 / 3) * delta / theta_denominator(a, d, xi, delta)
+    d_theta = theta_denominator(a, d, xi, delta) if d_theta is None else _f(d_theta)
+    return (1 + Q_HS) * 2 * xi ** (4 / 3) * delta / d_theta
 
 
-def theta_term(alpha, d, xi):
+def theta_term(alpha, d, xi, delta=None, gamma=None, d_theta=None):
     r"""The combination :math:`\theta_s\Delta_\theta` of (b3) and (b11), normalization-free.
 
     .. math:: \theta_s\Delta_\theta = \frac{2\gamma^*_s\xi^*_s\Delta_\xi}{D_\theta}
 
     (:math:`\theta_s = \gamma^*_s\xi_s^{*-1/3}` times
-    :math:`\Delta_\theta = 2\xi_s^{*4/3}\Delta_\xi/D_\theta`).
+    :math:`\Delta_\theta = 2\xi_s^{*4/3}\Delta_\xi/D_\theta`). ``delta`` (b8), ``gamma``
+    (:func:`drag_steady`) and ``d_theta`` (:func:`theta_denominator`) are computed if not given.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
-    delta = kurtosis_xi_derivative(a, d, xi)
-    return 2 * drag_steady(a, d, xi) * xi * delta / theta_denominator(a, d, xi, delta)
+    delta = kurtosis_xi_derivative(a, d, xi) if delta is None else _f(delta)
+    gamma = drag_steady(a, d, xi) if gamma is None else _f(gamma)
+    d_theta = theta_denominator(a, d, xi, delta) if d_theta is None else _f(d_theta)
+    return 2 * gamma * xi * delta / d_theta
 
 
-def theta_term_printed(alpha, d, xi):
-    r"""Printed :math:`\theta_s\Delta_\theta`: (b10) times (b9) with the printed (b8) (errata E3)."""
+def theta_term_printed(alpha, d, xi, delta=None, theta=None, d_theta=None):
+    r"""Printed :math:`\theta_s\Delta_\theta`: (b10) times (b9) with the printed (b8) (errata E3).
+
+    ``delta`` (the printed (b8)), ``theta`` (the printed (b10)) and ``d_theta`` (the denominator
+    of (b9) at that ``delta``) are computed if not given.
+    """
     a, d, xi = _f(alpha), _f(d), _f(xi)
-    delta = kurtosis_xi_derivative_printed(a, d, xi)
-    d_theta = _theta_factor(d) * xi ** (4 / 3) * delta / theta_denominator(a, d, xi, delta)
-    return theta_steady_printed(a, d, xi) * d_theta
+    delta = kurtosis_xi_derivative_printed(a, d, xi) if delta is None else _f(delta)
+    theta = theta_steady_printed(a, d, xi) if theta is None else _f(theta)
+    d_theta = theta_denominator(a, d, xi, delta) if d_theta is None else _f(d_theta)
+    return theta * (_theta_factor(d) * xi ** (4 / 3) * delta / d_theta)
 
 
 # --- Navier-Stokes coefficients (b1)-(b3), (b11) --------------------------
 
-def shear_viscosity(alpha, d, xi):
+def shear_viscosity(alpha, d, xi, a2=None, gamma=None):
     r"""Reduced shear viscosity of IHS, Eq. (b1).
 
     .. math:: \eta^*_s = \frac{2}{d+2}\frac{1}{\nu^*_\eta+2\gamma^*_s}
+
+    ``a2`` (b7) and ``gamma`` (:func:`drag_steady`) are computed if not given.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
-    a2 = kurtosis_steady(a, d, xi)
-    return 2 / (d + 2) / (nu_eta(a, d, a2) + 2 * drag_steady(a, d, xi))
+    a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
+    gamma = drag_steady(a, d, xi) if gamma is None else _f(gamma)
+    return 2 / (d + 2) / (nu_eta(a, d, a2) + 2 * gamma)
 
 
-def thermal_conductivity(alpha, d, xi, delta=None):
+def thermal_conductivity(alpha, d, xi, delta=None, a2=None, zeta=None, nu_k=None):
     r"""Reduced thermal conductivity of IHS, Eq. (b2).
 
     .. math:: \kappa^*_s = \frac{2(d-1)}{d(d+2)}\frac{1+2a_{2,s}-\frac32\xi^*_s\Delta_\xi}
         {\nu^*_\kappa+\frac{\xi^*_s}{2}\left[1+\frac{9}{32d}(1-\alpha^2)\Delta_\xi\right]-2\zeta^*_s}
+
+    ``delta`` (b8), ``a2`` (b7), ``zeta`` (b6) and ``nu_k`` (b5) are computed if not given.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
-    a2 = kurtosis_steady(a, d, xi)
-    delta = kurtosis_xi_derivative(a, d, xi) if delta is None else _f(delta)
-    den = (nu_kappa(a, d, a2) + xi / 2 * (1 + 9 / (32 * d) * (1 - a) * (1 + a) * delta)
-           - 2 * cooling_rate(a, d, a2))
+    a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
+    delta = kurtosis_xi_derivative(a, d, xi, a2) if delta is None else _f(delta)
+    zeta = cooling_rate(a, d, a2) if zeta is None else _f(zeta)
+    nu_k = nu_kappa(a, d, a2) if nu_k is None else _f(nu_k)
+    den = (nu_k + xi / 2 * (1 + 9 / (32 * d) * (1 - a) * (1 + a) * delta)
+           - 2 * zeta)
     return 2 * (d - 1) / (d * (d + 2)) * (1 + 2 * a2 - 1.5 * xi * delta) / den
 
 
-def heat_flux_density_coefficient(alpha, d, xi, delta=None, theta_t=None, kappa=None):
+def heat_flux_density_coefficient(alpha, d, xi, delta=None, theta_t=None, kappa=None, a2=None, zeta=None,
+                                  gamma=None, nu_k=None):
     r"""Reduced coefficient :math:`\mu^*_s` of IHS, Eq. (b3).
 
     .. math:: \mu^*_s = \frac{\kappa^*_s\left[\zeta^*_s-\frac{3(1-\alpha^2)}{32d}
         (\theta_s\Delta_\theta+\xi^*_s\Delta_\xi)\right]+\frac{2(d-1)}{d(d+2)}
         \left[a_{2,s}-\theta_s\Delta_\theta-\xi^*_s\Delta_\xi\right]}{\nu^*_\kappa+3\gamma^*_s}
+
+    Every optional argument (``delta`` (b8), ``theta_t`` :func:`theta_term`, ``kappa`` (b2),
+    ``a2`` (b7), ``zeta`` (b6), ``gamma`` (3.9.1), ``nu_k`` (b5)) is computed if not given.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
-    a2 = kurtosis_steady(a, d, xi)
-    delta = kurtosis_xi_derivative(a, d, xi) if delta is None else _f(delta)
-    theta_t = theta_term(a, d, xi) if theta_t is None else _f(theta_t)
-    kappa = thermal_conductivity(a, d, xi, delta) if kappa is None else _f(kappa)
-    zeta = cooling_rate(a, d, a2)
+    a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
+    delta = kurtosis_xi_derivative(a, d, xi, a2) if delta is None else _f(delta)
+    theta_t = theta_term(a, d, xi, delta) if theta_t is None else _f(theta_t)
+    kappa = thermal_conductivity(a, d, xi, delta, a2) if kappa is None else _f(kappa)
+    zeta = cooling_rate(a, d, a2) if zeta is None else _f(zeta)
+    gamma = drag_steady(a, d, xi, zeta) if gamma is None else _f(gamma)
+    nu_k = nu_kappa(a, d, a2) if nu_k is None else _f(nu_k)
     num = (kappa * (zeta - 3 * (1 - a) * (1 + a) / (32 * d) * (theta_t + xi * delta))
            + 2 * (d - 1) / (d * (d + 2)) * (a2 - theta_t - xi * delta))
-    return num / (nu_kappa(a, d, a2) + 3 * drag_steady(a, d, xi))
+    return num / (nu_k + 3 * gamma)
 
 
-def fourth_moment_coefficient(alpha, d, xi, delta=None, theta_t=None, nu_g=None):
+def fourth_moment_coefficient(alpha, d, xi, delta=None, theta_t=None, nu_g=None, gamma=None):
     r"""Reduced first-order fourth moment :math:`e^*_D` of IHS, Eq. (b11).
 
     .. math:: e^*_D = -\frac{\frac{d+3}{2d}\xi^*_s\Delta_\xi+\frac12\theta_s\Delta_\theta}
               {\nu^*_\gamma+4\gamma^*_s}
+
+    ``delta`` (b8), ``theta_t`` (:func:`theta_term`), ``nu_g`` (b12) and ``gamma`` (3.9.1) are
+    computed if not given.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
     delta = kurtosis_xi_derivative(a, d, xi) if delta is None else _f(delta)
-    theta_t = theta_term(a, d, xi) if theta_t is None else _f(theta_t)
+    theta_t = theta_term(a, d, xi, delta) if theta_t is None else _f(theta_t)
     nu_g = nu_gamma(a, d) if nu_g is None else _f(nu_g)
+    gamma = drag_steady(a, d, xi) if gamma is None else _f(gamma)
     num = (d + 3) / (2 * d) * xi * delta + theta_t / 2
-    return -num / (nu_g + 4 * drag_steady(a, d, xi))
+    return -num / (nu_g + 4 * gamma)

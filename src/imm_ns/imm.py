@@ -181,16 +181,17 @@ def kurtosis_free_cooling(alpha, d):
     return 6 * (1 - a) ** 2 / (4 * d - 7 + 3 * a * (2 - a))
 
 
-def drag_steady(alpha, d, xi):
+def drag_steady(alpha, d, xi, zeta=None):
     r"""Steady reduced drag :math:`\gamma^*_s = (\xi^*_s-\zeta^*_s)/2`, Eq. (3.9.1).
 
     Negative values mean there is no steady state (:math:`\xi^*_s` below
-    the threshold :math:`\zeta^*_s`).
+    the threshold :math:`\zeta^*_s`). ``zeta`` (:func:`cooling_rate`) is computed if not given.
     """
-    return (_f(xi) - cooling_rate(alpha, d)) / 2
+    zeta = cooling_rate(alpha, d) if zeta is None else _f(zeta)
+    return (_f(xi) - zeta) / 2
 
 
-def theta_steady(alpha, d, q, xi):
+def theta_steady(alpha, d, q, xi, gamma=None):
     r"""Steady reduced bath parameter :math:`\theta_s`, from Eqs. (4.11)-(4.12).
 
     .. math:: \theta_s = \frac{\xi^*_s-\zeta^*_s}{2}\,\xi_s^{*-q/(1+q)}
@@ -198,19 +199,20 @@ def theta_steady(alpha, d, q, xi):
     Eq. (4.11) gives :math:`\gamma^* = \theta\xi^{*q/(1+q)}`; the printed
     Eq. (5.18) has the exponent with the opposite sign (errata E2, kept as
     :func:`theta_steady_printed`). Where :math:`\gamma^*_s = 0` the result is
-    0 (also at :math:`\xi^*_s = 0`).
+    0 (also at :math:`\xi^*_s = 0`). ``gamma`` (:func:`drag_steady`) is computed if not given.
     """
-    g = drag_steady(alpha, d, xi)
+    g = drag_steady(alpha, d, xi) if gamma is None else _f(gamma)
     xi, q = _f(xi), _f(q)
     with np.errstate(divide="ignore", invalid="ignore"):
         out = g * xi ** (-q / (1 + q))
     return np.where(g == 0, 0.0, out)
 
 
-def theta_steady_printed(alpha, d, q, xi):
+def theta_steady_printed(alpha, d, q, xi, gamma=None):
     r"""Printed Eq. (5.18): :math:`\theta_s = \frac{\xi^*_s-\zeta^*_s}{2}\xi_s^{*q/(1+q)}` (errata E2)."""
     xi, q = _f(xi), _f(q)
-    return drag_steady(alpha, d, xi) * xi ** (q / (1 + q))
+    g = drag_steady(alpha, d, xi) if gamma is None else _f(gamma)
+    return g * xi ** (q / (1 + q))
 
 
 # --- derivatives of a2, Eqs. (4.16)-(4.19) ----------------------------------
@@ -232,7 +234,7 @@ def kurtosis_rate(a2, alpha, d, q, xi, beta_T):
     return num / ((1 + q) * xi * ((2 * bT - 1) * xi + z))
 
 
-def kurtosis_xi_derivative(alpha, d, q, xi, a2=None):
+def kurtosis_xi_derivative(alpha, d, q, xi, a2=None, zeta=None, gamma=None, n40=None):
     r""":math:`\Delta = (\partial a_2/\partial\xi^*)_s`, Eq. (4.17).
 
     .. math:: \Delta = a_{2,s}\left(\zeta^*_s-\frac{\nu^*_{4|0}}{2}
@@ -243,27 +245,36 @@ def kurtosis_xi_derivative(alpha, d, q, xi, a2=None):
     :math:`\theta`. The denominator vanishes at
     :math:`\xi^*_s = (2+q)\zeta^*_s-\nu^*_{4|0}`, inside the domain
     :math:`\xi^*_s\ge\zeta^*_s` only if :math:`(1+q)\zeta^*_s\ge\nu^*_{4|0}` (q > 1 at small
-    alpha): there the result is +-inf (``docs/stability.md``). ``a2`` defaults to :func:`kurtosis_steady`.
+    alpha): there the result is +-inf (``docs/stability.md``). ``a2`` defaults to :func:`kurtosis_steady`;
+    ``zeta`` (:func:`cooling_rate`), ``gamma`` (:func:`drag_steady`) and ``n40`` (:func:`nu_4_0`)
+    are computed if not given.
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
     a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
-    return divide(a2, cooling_rate(a, d), -nu_4_0(a, d) / 2, -q * drag_steady(a, d, xi), -(1 - q) * xi / 2,
-                  label="Eq. (4.17)")
+    zeta = cooling_rate(a, d) if zeta is None else _f(zeta)
+    gamma = drag_steady(a, d, xi, zeta) if gamma is None else _f(gamma)
+    n40 = nu_4_0(a, d) if n40 is None else _f(n40)
+    return divide(a2, zeta, -n40 / 2, -q * gamma, -(1 - q) * xi / 2, label="Eq. (4.17)")
 
 
-def kurtosis_theta_derivative(alpha, d, q, xi, delta=None):
+def kurtosis_theta_derivative(alpha, d, q, xi, delta=None, zeta=None, n40=None):
     r""":math:`(\partial a_2/\partial\theta)_s`, Eq. (4.19).
 
     .. math:: \left(\frac{\partial a_2}{\partial\theta}\right)_s = (1+q)
               \frac{\xi_s^{*(1+2q)/(1+q)}}{\zeta^*_s-\frac12\nu^*_{4|0}-\xi^*_s}\Delta
+
+    ``delta`` (4.17), ``zeta`` (:func:`cooling_rate`) and ``n40`` (:func:`nu_4_0`) are computed
+    if not given.
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
     delta = kurtosis_xi_derivative(a, d, q, xi) if delta is None else _f(delta)
-    den = cooling_rate(a, d) - nu_4_0(a, d) / 2 - xi
+    zeta = cooling_rate(a, d) if zeta is None else _f(zeta)
+    n40 = nu_4_0(a, d) if n40 is None else _f(n40)
+    den = zeta - n40 / 2 - xi
     return (1 + q) * xi ** ((1 + 2 * q) / (1 + q)) / den * delta
 
 
-def theta_term(alpha, d, q, xi, delta=None):
+def theta_term(alpha, d, q, xi, delta=None, zeta=None, gamma=None, n40=None):
     r"""The combination :math:`\frac{\theta_s}{1+q}(\partial a_2/\partial\theta)_s` of Eqs. (5.16)-(5.17).
 
     With :math:`\theta_s` of :func:`theta_steady` and Eq. (4.19) the powers
@@ -272,34 +283,46 @@ def theta_term(alpha, d, q, xi, delta=None):
     .. math:: \frac{\theta_s}{1+q}\left(\frac{\partial a_2}{\partial\theta}\right)_s
               = \frac{\gamma^*_s\,\xi^*_s\,\Delta}{\zeta^*_s-\frac12\nu^*_{4|0}-\xi^*_s}
 
-    This form has no negative power of :math:`\xi^*_s`.
+    This form has no negative power of :math:`\xi^*_s`. ``delta`` (4.17), ``zeta``, ``gamma`` and
+    ``n40`` are computed if not given.
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
     delta = kurtosis_xi_derivative(a, d, q, xi) if delta is None else _f(delta)
-    den = cooling_rate(a, d) - nu_4_0(a, d) / 2 - xi
-    return drag_steady(a, d, xi) * xi * delta / den
+    zeta = cooling_rate(a, d) if zeta is None else _f(zeta)
+    gamma = drag_steady(a, d, xi, zeta) if gamma is None else _f(gamma)
+    n40 = nu_4_0(a, d) if n40 is None else _f(n40)
+    den = zeta - n40 / 2 - xi
+    return gamma * xi * delta / den
 
 
-def theta_term_printed(alpha, d, q, xi, delta=None):
-    r"""The same combination with the printed :math:`\theta_s` of Eq. (5.18) (errata E2)."""
+def theta_term_printed(alpha, d, q, xi, delta=None, theta=None, a2_theta=None):
+    r"""The same combination with the printed :math:`\theta_s` of Eq. (5.18) (errata E2).
+
+    ``theta`` (printed (5.18)) and ``a2_theta`` (4.19) are computed if not given.
+    """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
-    return theta_steady_printed(a, d, q, xi) / (1 + q) * kurtosis_theta_derivative(a, d, q, xi, delta)
+    theta = theta_steady_printed(a, d, q, xi) if theta is None else _f(theta)
+    a2_theta = kurtosis_theta_derivative(a, d, q, xi, delta) if a2_theta is None else _f(a2_theta)
+    return theta / (1 + q) * a2_theta
 
 
 # --- Navier-Stokes coefficients in the steady state, Eqs. (5.14)-(5.19) ----
 
-def shear_viscosity(alpha, d, xi):
+def shear_viscosity(alpha, d, xi, gamma=None, n02=None):
     r"""Reduced shear viscosity :math:`\eta^*_s = \eta_s/\eta_0`, Eq. (5.14).
 
     .. math:: \eta^*_s = \frac{2}{d+2}\frac{1}{\nu^*_{0|2}+2\gamma^*_s}
 
-    with :math:`\eta_0 = (d+2)p/2\nu` (Eq. 5.3). Independent of ``q``.
+    with :math:`\eta_0 = (d+2)p/2\nu` (Eq. 5.3). Independent of ``q``. ``gamma``
+    (:func:`drag_steady`) and ``n02`` (:func:`nu_0_2`) are computed if not given.
     """
     d = _f(d)
-    return 2 / (d + 2) / (nu_0_2(alpha, d) + 2 * drag_steady(alpha, d, xi))
+    n02 = nu_0_2(alpha, d) if n02 is None else _f(n02)
+    gamma = drag_steady(alpha, d, xi) if gamma is None else _f(gamma)
+    return 2 / (d + 2) / (n02 + 2 * gamma)
 
 
-def thermal_conductivity(alpha, d, q, xi, a2=None, delta=None):
+def thermal_conductivity(alpha, d, q, xi, a2=None, delta=None, zeta=None, n21=None):
     r"""Reduced thermal conductivity :math:`\kappa^*_s = \kappa_s/\kappa_0`, Eq. (5.15).
 
     .. math:: \kappa^*_s = \frac{2(d-1)}{d(d+2)}\frac{1+2a_{2,s}-(1+q)\xi^*_s\Delta}
@@ -308,45 +331,59 @@ def thermal_conductivity(alpha, d, q, xi, a2=None, delta=None):
     ``a2`` and ``delta`` default to :func:`kurtosis_steady` and
     :func:`kurtosis_xi_derivative`; pass others to compare variants. Pole where
     :math:`\xi^*_s = (2q+3)\zeta^*_s - 2\nu^*_{2|1}`, in the domain only if
-    :math:`(1+q)\zeta^*_s \ge \nu^*_{2|1}` (q >= 0.75 at small alpha).
+    :math:`(1+q)\zeta^*_s \ge \nu^*_{2|1}` (q >= 0.75 at small alpha). ``zeta``
+    (:func:`cooling_rate`) and ``n21`` (:func:`nu_2_1`) are computed if not given.
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
     a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
-    delta = kurtosis_xi_derivative(a, d, q, xi) if delta is None else _f(delta)
+    zeta = cooling_rate(a, d) if zeta is None else _f(zeta)
+    delta = kurtosis_xi_derivative(a, d, q, xi, a2, zeta) if delta is None else _f(delta)
+    n21 = nu_2_1(a, d) if n21 is None else _f(n21)
     num = 2 * (d - 1) / (d * (d + 2)) * (1 + 2 * a2 - (1 + q) * xi * delta)
-    return divide(num, nu_2_1(a, d), xi / 2, -(q + 1.5) * cooling_rate(a, d), label="Eq. (5.15)")
+    return divide(num, n21, xi / 2, -(q + 1.5) * zeta, label="Eq. (5.15)")
 
 
-def heat_flux_density_coefficient(alpha, d, q, xi, a2=None, delta=None, kappa=None, theta_t=None):
+def heat_flux_density_coefficient(alpha, d, q, xi, a2=None, delta=None, kappa=None, theta_t=None, zeta=None,
+                                  gamma=None, n21=None):
     r"""Reduced coefficient :math:`\mu^*_s = n\mu_s/\kappa_0 T`, Eq. (5.16).
 
     .. math:: \mu^*_s = \frac{\zeta^*_s\kappa^*_s+\frac{2(d-1)}{d(d+2)}
         \left[a_{2,s}-\frac{\theta_s}{1+q}\left(\frac{\partial a_2}{\partial\theta}\right)_s
         -\xi^*_s\Delta\right]}{\nu^*_{2|1}+3\gamma^*_s}
 
-    ``theta_t`` is the combination of :func:`theta_term` (default).
+    ``theta_t`` is the combination of :func:`theta_term` (default). Every other optional argument
+    (``a2`` (3.13), ``delta`` (4.17), ``kappa`` (5.15), ``zeta``, ``gamma``, ``n21``) is computed
+    if not given.
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
     a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
-    delta = kurtosis_xi_derivative(a, d, q, xi) if delta is None else _f(delta)
-    kappa = thermal_conductivity(a, d, q, xi, a2, delta) if kappa is None else _f(kappa)
-    theta_t = theta_term(a, d, q, xi) if theta_t is None else _f(theta_t)
-    num = cooling_rate(a, d) * kappa + 2 * (d - 1) / (d * (d + 2)) * (a2 - theta_t - xi * delta)
-    return num / (nu_2_1(a, d) + 3 * drag_steady(a, d, xi))
+    zeta = cooling_rate(a, d) if zeta is None else _f(zeta)
+    gamma = drag_steady(a, d, xi, zeta) if gamma is None else _f(gamma)
+    n21 = nu_2_1(a, d) if n21 is None else _f(n21)
+    delta = kurtosis_xi_derivative(a, d, q, xi, a2, zeta, gamma) if delta is None else _f(delta)
+    kappa = thermal_conductivity(a, d, q, xi, a2, delta, zeta, n21) if kappa is None else _f(kappa)
+    theta_t = theta_term(a, d, q, xi, delta, zeta, gamma) if theta_t is None else _f(theta_t)
+    num = zeta * kappa + 2 * (d - 1) / (d * (d + 2)) * (a2 - theta_t - xi * delta)
+    return num / (n21 + 3 * gamma)
 
 
-def fourth_moment_coefficient(alpha, d, q, xi, delta=None, theta_t=None):
+def fourth_moment_coefficient(alpha, d, q, xi, delta=None, theta_t=None, gamma=None, n40=None):
     r"""Reduced first-order fourth moment :math:`e^*_D`, Eq. (5.17).
 
     .. math:: e^*_D = -\frac{\frac{2(1+q)+d}{2d}\xi^*_s\Delta
         +\frac12\frac{\theta_s}{1+q}\left(\frac{\partial a_2}{\partial\theta}\right)_s}
         {\nu^*_{4|0}+4\gamma^*_s}
+
+    ``delta`` (4.17), ``theta_t`` (:func:`theta_term`), ``gamma`` and ``n40`` are computed if not
+    given.
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
-    delta = kurtosis_xi_derivative(a, d, q, xi) if delta is None else _f(delta)
-    theta_t = theta_term(a, d, q, xi) if theta_t is None else _f(theta_t)
+    gamma = drag_steady(a, d, xi) if gamma is None else _f(gamma)
+    n40 = nu_4_0(a, d) if n40 is None else _f(n40)
+    delta = kurtosis_xi_derivative(a, d, q, xi, gamma=gamma, n40=n40) if delta is None else _f(delta)
+    theta_t = theta_term(a, d, q, xi, delta, gamma=gamma, n40=n40) if theta_t is None else _f(theta_t)
     num = (2 * (1 + q) + d) / (2 * d) * xi * delta + theta_t / 2
-    return -num / (nu_4_0(a, d) + 4 * drag_steady(a, d, xi))
+    return -num / (n40 + 4 * gamma)
 
 
 def shear_viscosity_elastic(d, xi):
@@ -421,16 +458,20 @@ def free_cooling_poles(d, q):
     return out
 
 
-def beyond_pole(alpha, d, q, xi):
+def beyond_pole(alpha, d, q, xi, zeta=None, gamma=None, n40=None, n21=None):
     r"""True where a steady state lies past a pole of (4.17) or (5.15).
 
     At :math:`\alpha = 1` the denominator of (4.17) is negative and that of (5.15) positive;
     for q large enough (``docs/stability.md``) they change sign inside the domain, and past that
     point :math:`\Delta` and :math:`\kappa^*_s` change sign too (e.g. a negative thermal
     conductivity): finite numbers that the first-order Chapman-Enskog steady state cannot support.
+    ``zeta``, ``gamma``, ``n40`` and ``n21`` are computed if not given.
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
-    z = cooling_rate(a, d)
-    d417 = z - nu_4_0(a, d) / 2 - q * drag_steady(a, d, xi) - (1 - q) * xi / 2
-    d515 = nu_2_1(a, d) + xi / 2 - (q + 1.5) * z
+    z = cooling_rate(a, d) if zeta is None else _f(zeta)
+    gamma = drag_steady(a, d, xi, z) if gamma is None else _f(gamma)
+    n40 = nu_4_0(a, d) if n40 is None else _f(n40)
+    n21 = nu_2_1(a, d) if n21 is None else _f(n21)
+    d417 = z - n40 / 2 - q * gamma - (1 - q) * xi / 2
+    d515 = n21 + xi / 2 - (q + 1.5) * z
     return (d417 > 0) | (d515 < 0)

@@ -99,8 +99,15 @@ def coefficients(model, alpha, d=3, q=0.5, beta=0.5, xi=1.0, variant="derived", 
     a = check_alpha(alpha)
     printed = parse_variant(variant)
     xi_s = resolve_xi(model, a, p.d, p.xi)
+    # a given xi*_s enters the models as a 0-d array (the same ufunc loops as an array, bit for bit,
+    # but the terms that depend on xi alone, such as its powers, are computed once, not per alpha)
+    xi_in = xi_s if p.xi == THRESHOLD else np.asarray(float(p.xi))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        out = (_imm if model == "imm" else _ihs)(a, p.d, p.q, xi_s, printed)
+        if model == "imm":      # at the threshold xi_s is zeta*_s itself (resolve_xi): not computed twice
+            out = _imm(a, p.d, p.q, xi_in, printed, zeta=xi_s if p.xi == THRESHOLD else None)
+        else:
+            out = _ihs(a, p.d, p.q, xi_in, printed)
+    out = {k: v if np.shape(v) == a.shape else np.full(a.shape, v) for k, v in out.items()}
     if p.xi == THRESHOLD:       # gamma*_s = 0 by construction; remove the rounding residue of IHS
         out["gamma"] = np.zeros_like(a)
         out["theta"] = np.zeros_like(a)
@@ -114,7 +121,8 @@ def coefficients(model, alpha, d=3, q=0.5, beta=0.5, xi=1.0, variant="derived", 
             f"xi: no steady state for {model.upper()} at xi*_s = {xi_s[bad][0]:g} and alpha in "
             f"[{ab.min():g}, {ab.max():g}]: xi*_s is below the threshold zeta*_s = {out['zeta'][bad][0]:.6g} "
             f"(gamma*_s < 0); allowed: xi >= zeta*_s(alpha) or xi: threshold")
-    if model == "imm" and np.any(beyond := imm.beyond_pole(a, p.d, p.q, xi_s)):
+    if model == "imm" and np.any(beyond := imm.beyond_pole(a, p.d, p.q, xi_s, out["zeta"], out["gamma"],
+                                                            out["_n40"], out["_n21"])):
         warn_once("beyond-pole", f"IMM, q = {p.q:g}, d = {p.d}: alpha in [{a[beyond].min():g}, {a[beyond].max():g}] "
                   "lies past a pole of Eq. (4.17) or (5.15) (Delta, kappa* change sign there; see docs/stability.md)")
     out["xi"] = xi_s
@@ -130,36 +138,55 @@ def coefficients(model, alpha, d=3, q=0.5, beta=0.5, xi=1.0, variant="derived", 
     return {k: np.asarray(out[k], dtype=float) for k in QUANTITIES if k in out}
 
 
-def _imm(a, d, q, xi, printed):
+def _imm(a, d, q, xi, printed, zeta=None):
+    # every intermediate once (issue 9 item 12); the _n40, _n21 entries are for beyond_pole
+    zeta = imm.cooling_rate(a, d) if zeta is None else zeta
+    gamma = imm.drag_steady(a, d, xi, zeta)
+    n40, n21 = imm.nu_4_0(a, d), imm.nu_2_1(a, d)
     a2 = imm.kurtosis_steady_printed(a, d, xi) if "E1" in printed else imm.kurtosis_steady(a, d, xi)
-    delta = imm.kurtosis_xi_derivative(a, d, q, xi, a2)
+    delta = imm.kurtosis_xi_derivative(a, d, q, xi, a2, zeta, gamma, n40)
+    a2_theta = imm.kurtosis_theta_derivative(a, d, q, xi, delta, zeta, n40)
     if "E2" in printed:
-        theta, theta_t = imm.theta_steady_printed(a, d, q, xi), imm.theta_term_printed(a, d, q, xi, delta)
+        theta = imm.theta_steady_printed(a, d, q, xi, gamma)
+        theta_t = imm.theta_term_printed(a, d, q, xi, delta, theta, a2_theta)
     else:
-        theta, theta_t = imm.theta_steady(a, d, q, xi), imm.theta_term(a, d, q, xi, delta)
-    kappa = imm.thermal_conductivity(a, d, q, xi, a2, delta)
+        theta, theta_t = imm.theta_steady(a, d, q, xi, gamma), imm.theta_term(a, d, q, xi, delta, zeta, gamma, n40)
+    kappa = imm.thermal_conductivity(a, d, q, xi, a2, delta, zeta, n21)
     return dict(
-        zeta=imm.cooling_rate(a, d), gamma=imm.drag_steady(a, d, xi), theta=theta, a2=a2, Delta=delta,
-        a2_theta=imm.kurtosis_theta_derivative(a, d, q, xi, delta), theta_term=theta_t,
-        eta=imm.shear_viscosity(a, d, xi), kappa=kappa,
-        mu=imm.heat_flux_density_coefficient(a, d, q, xi, a2, delta, kappa, theta_t),
-        eD=imm.fourth_moment_coefficient(a, d, q, xi, delta, theta_t),
+        zeta=zeta, gamma=gamma, theta=theta, a2=a2, Delta=delta, a2_theta=a2_theta, theta_term=theta_t,
+        eta=imm.shear_viscosity(a, d, xi, gamma), kappa=kappa,
+        mu=imm.heat_flux_density_coefficient(a, d, q, xi, a2, delta, kappa, theta_t, zeta, gamma, n21),
+        eD=imm.fourth_moment_coefficient(a, d, q, xi, delta, theta_t, gamma, n40),
+        _n40=n40, _n21=n21,
     )
 
 
 def _ihs(a, d, q, xi, printed):
+    # every intermediate once (issue 9 item 12): (b7), (b6), (3.9.1), the (b8) bracket, (b8), (b9)
     a2 = ihs.kurtosis_steady(a, d, xi)
+    zeta = ihs.cooling_rate(a, d, a2)
+    gamma = ihs.drag_steady(a, d, xi, zeta)
+    slope = ihs._mu4_half_slope(a, d)
     e3 = "E3" in printed
-    delta = ihs.kurtosis_xi_derivative_printed(a, d, xi) if e3 else ihs.kurtosis_xi_derivative(a, d, xi)
-    theta_t = ihs.theta_term_printed(a, d, xi) if e3 else ihs.theta_term(a, d, xi)
-    theta = ihs.theta_steady_printed(a, d, xi) if e3 else ihs.theta_steady(a, d, xi)
+    if e3:
+        theta = ihs.theta_steady_printed(a, d, xi, gamma)
+        delta = ihs.kurtosis_xi_derivative_printed(a, d, xi, a2, theta, slope)
+    else:
+        theta = ihs.theta_steady(a, d, xi, gamma)
+        delta = ihs.kurtosis_xi_derivative(a, d, xi, a2, gamma, slope)
+    d_theta = ihs.theta_denominator(a, d, xi, delta, a2, zeta, slope)
+    if e3:
+        theta_t = ihs.theta_term_printed(a, d, xi, delta, theta, d_theta)
+    else:
+        theta_t = ihs.theta_term(a, d, xi, delta, gamma, d_theta)
     nu_g = ihs.nu_gamma_printed(a, d) if "E4" in printed else ihs.nu_gamma(a, d)
-    kappa = ihs.thermal_conductivity(a, d, xi, delta)
+    nu_k = ihs.nu_kappa(a, d, a2)
+    kappa = ihs.thermal_conductivity(a, d, xi, delta, a2, zeta, nu_k)
     return dict(
-        zeta=ihs.cooling_rate(a, d, a2), gamma=ihs.drag_steady(a, d, xi), theta=theta, a2=a2,
-        Delta=delta, Delta_quadratic=ihs.kurtosis_xi_derivative_quadratic(a, d, xi),
-        a2_theta=ihs.kurtosis_theta_derivative(a, d, xi, delta),
-        theta_term=theta_t, eta=ihs.shear_viscosity(a, d, xi), kappa=kappa,
-        mu=ihs.heat_flux_density_coefficient(a, d, xi, delta, theta_t, kappa),
-        eD=ihs.fourth_moment_coefficient(a, d, xi, delta, theta_t, nu_g),
+        zeta=zeta, gamma=gamma, theta=theta, a2=a2,
+        Delta=delta, Delta_quadratic=ihs.kurtosis_xi_derivative_quadratic(a, d, xi, a2, gamma, slope),
+        a2_theta=ihs.kurtosis_theta_derivative(a, d, xi, delta, d_theta),
+        theta_term=theta_t, eta=ihs.shear_viscosity(a, d, xi, a2, gamma), kappa=kappa,
+        mu=ihs.heat_flux_density_coefficient(a, d, xi, delta, theta_t, kappa, a2, zeta, gamma, nu_k),
+        eD=ihs.fourth_moment_coefficient(a, d, xi, delta, theta_t, nu_g, gamma),
     )
