@@ -108,3 +108,30 @@ def ihs_threshold(a, d):
                                                      + 64 * d * (d + 2) / (1 + a) * z)
     a2 = mp.findroot(fixed, mpf(0), tol=mpf(10) ** -45)
     return (1 - a**2) / (2 * d) * (1 + mpf(3) / 16 * a2)
+
+
+def imm_free_cooling(a, d, q):
+    """The undriven (gamma* = xi* = 0) IMM coefficients (5.11)-(5.13), with a2 of the homogeneous
+    cooling state as the ratio of moments (3.12) at xi* = 0."""
+    r = imm_rates(a, d)
+    d, q = mpf(d), mpf(q)
+    z, n21 = r["zeta"], r["nu21"]
+    a2 = imm_a2_moments(a, d, 0)
+    eta = 2 / (d + 2) / (r["nu02"] - (1 - q) * z)                                    # (5.11)
+    kappa = 2 * (d - 1) / (d * (d + 2)) * (1 + 2 * a2) / (n21 - 2 * z)               # (5.12)
+    mu = kappa / (1 + 2 * a2) * (z + n21 * a2) / (n21 - (2 - q) * z)                 # (5.13)
+    return dict(a2_free_cooling=a2, eta_free_cooling=eta, kappa_free_cooling=kappa, mu_free_cooling=mu)
+
+
+def imm_denominators(a, d, q, xi):
+    """The denominators of (4.17) (l'Hopital of (4.16): G'(xi) - dF/da2, up to the factor -2) and
+    (5.15) at the steady state, and of (5.12), (5.13); ``xi = 'threshold'`` means xi*_s = zeta*_s."""
+    r = imm_rates(a, d)
+    q = mpf(q)
+    z = r["zeta"]
+    xi = z if xi == "threshold" else mpf(xi)
+    g = (xi - z) / 2
+    return {"Eq. (4.17)": z - r["nu40"] / 2 - q * g - (1 - q) * xi / 2,
+            "Eq. (5.15)": r["nu21"] + g - (1 + q) * z,
+            "Eq. (5.12)": r["nu21"] - 2 * z,
+            "Eq. (5.13)": r["nu21"] - (2 - q) * z}

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .numerics import divide
+from .numerics import DD, at, divide, two_sum
 
 __all__ = [
     "nu_0_2", "nu_2_0", "nu_2_1", "nu_4_0", "lambda_1", "lambda_2",
@@ -215,6 +215,63 @@ def theta_steady_printed(alpha, d, q, xi, gamma=None):
     return g * xi ** (q / (1 + q))
 
 
+# --- the vanishing denominators, without cancellation ------------------------
+# Each returns K x (denominator) in double-double (numerics.DD) from the exact float inputs, with
+# K > 0 the common denominator of the rates (2.17)-(2.19), so that only exact integer coefficients
+# appear; written from the rates, not from the float terms. numerics.divide uses them where the
+# float sum of the terms has a condition number above REFINE_COND (near a pole).
+
+def _dd_rates(a, d):
+    """(1+alpha), (1-alpha)(1+alpha) and 4d(d+2) nu*_{2|1}/(1+alpha) = 5d+4-alpha(d+8), exactly."""
+    p = DD(*two_sum(1.0, a))
+    m = DD(*two_sum(1.0, -a))
+    return p, m * p, (5 * d + 4) - DD(a) * (d + 8)
+
+
+def _xi_dd(a, d, xi, at_threshold, one_minus_a2):
+    """2d xi*_s as DD: exact for a given xi*_s; (1-alpha^2), not its rounding, at the threshold."""
+    return one_minus_a2 if at_threshold else DD(xi) * (2 * d)
+
+
+def _den_4_17_dd(a, d, q, xi, at_threshold=False):
+    r"""8d(d+2) times the denominator of Eq. (4.17), :math:`(1+q/2)\zeta^*_s-\nu^*_{4|0}/2-\xi^*_s/2`."""
+    p, p_m, _ = _dd_rates(a, d)
+    A = DD(a)
+    quartic = ((A * -3.0 + 3.0) * a - (4 * d + 17)) * a + (12 * d + 9)          # (2.19) bracket
+    s = DD(*two_sum(1.0, q / 2)) * p_m * (4 * (d + 2)) - p * quartic * 0.5
+    return s - _xi_dd(a, d, xi, at_threshold, p_m) * (2 * (d + 2))
+
+
+def _den_5_15_dd(a, d, q, xi, at_threshold=False):
+    r"""4d(d+2) times the denominator of Eq. (5.15), :math:`\nu^*_{2|1}+\xi^*_s/2-(q+3/2)\zeta^*_s`."""
+    p, p_m, lin = _dd_rates(a, d)
+    return p * lin + _xi_dd(a, d, xi, at_threshold, p_m) * (d + 2) - DD(*two_sum(q, 1.5)) * p_m * (2 * (d + 2))
+
+
+def _den_5_12_dd(a, d):
+    r"""4d(d+2) times the denominator of Eq. (5.12), :math:`\nu^*_{2|1}-2\zeta^*`."""
+    p, p_m, lin = _dd_rates(a, d)
+    return p * lin - p_m * (4 * (d + 2))
+
+
+def _den_5_13_dd(a, d, q):
+    r"""4d(d+2) times the second denominator of Eq. (5.13), :math:`\nu^*_{2|1}-(2-q)\zeta^*`."""
+    p, p_m, lin = _dd_rates(a, d)
+    return p * lin - DD(*two_sum(2.0, -q)) * p_m * (2 * (d + 2))
+
+
+def _exact(fn, d, alpha, *args, **kwargs):
+    """``divide``'s ``exact`` callback: ``fn(alpha, d, *args)`` (K x a denominator above) on the
+    masked points, divided by K = 4d(d+2) or 8d(d+2) (8d(d+2) for (4.17))."""
+    d = float(d)
+    k = (8 if fn is _den_4_17_dd else 4) * d * (d + 2)
+
+    def refined(mask):
+        a, *rest = at(mask, alpha, *args)
+        return fn(a, d, *rest, **kwargs).value() / k
+    return refined
+
+
 # --- derivatives of a2, Eqs. (4.16)-(4.19) ----------------------------------
 
 def kurtosis_rate(a2, alpha, d, q, xi, beta_T):
@@ -234,7 +291,7 @@ def kurtosis_rate(a2, alpha, d, q, xi, beta_T):
     return num / ((1 + q) * xi * ((2 * bT - 1) * xi + z))
 
 
-def kurtosis_xi_derivative(alpha, d, q, xi, a2=None, zeta=None, gamma=None, n40=None):
+def kurtosis_xi_derivative(alpha, d, q, xi, a2=None, zeta=None, gamma=None, n40=None, at_threshold=False):
     r""":math:`\Delta = (\partial a_2/\partial\xi^*)_s`, Eq. (4.17).
 
     .. math:: \Delta = a_{2,s}\left(\zeta^*_s-\frac{\nu^*_{4|0}}{2}
@@ -247,14 +304,20 @@ def kurtosis_xi_derivative(alpha, d, q, xi, a2=None, zeta=None, gamma=None, n40=
     :math:`\xi^*_s\ge\zeta^*_s` only if :math:`(1+q)\zeta^*_s\ge\nu^*_{4|0}` (q > 1 at small
     alpha): there the result is +-inf (``docs/stability.md``). ``a2`` defaults to :func:`kurtosis_steady`;
     ``zeta`` (:func:`cooling_rate`), ``gamma`` (:func:`drag_steady`) and ``n40`` (:func:`nu_4_0`)
-    are computed if not given.
+    are computed if not given. ``at_threshold`` says that ``xi`` is the threshold
+    :math:`\zeta^*_s(\alpha)` (then the denominator near its zero uses the exact
+    :math:`\zeta^*_s`, not its rounding).
+
+    Near the pole the denominator is re-evaluated in double-double (``numerics.divide``), so a
+    finite result is accurate to rounding up to 16 ulp (relative to its terms) of the zero.
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
     a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
     zeta = cooling_rate(a, d) if zeta is None else _f(zeta)
     gamma = drag_steady(a, d, xi, zeta) if gamma is None else _f(gamma)
     n40 = nu_4_0(a, d) if n40 is None else _f(n40)
-    return divide(a2, zeta, -n40 / 2, -q * gamma, -(1 - q) * xi / 2, label="Eq. (4.17)")
+    return divide(a2, zeta, -n40 / 2, -q * gamma, -(1 - q) * xi / 2, label="Eq. (4.17)",
+                  exact=_exact(_den_4_17_dd, d, a, q, xi, at_threshold=at_threshold))
 
 
 def kurtosis_theta_derivative(alpha, d, q, xi, delta=None, zeta=None, n40=None):
@@ -322,7 +385,7 @@ def shear_viscosity(alpha, d, xi, gamma=None, n02=None):
     return 2 / (d + 2) / (n02 + 2 * gamma)
 
 
-def thermal_conductivity(alpha, d, q, xi, a2=None, delta=None, zeta=None, n21=None):
+def thermal_conductivity(alpha, d, q, xi, a2=None, delta=None, zeta=None, n21=None, at_threshold=False):
     r"""Reduced thermal conductivity :math:`\kappa^*_s = \kappa_s/\kappa_0`, Eq. (5.15).
 
     .. math:: \kappa^*_s = \frac{2(d-1)}{d(d+2)}\frac{1+2a_{2,s}-(1+q)\xi^*_s\Delta}
@@ -332,15 +395,20 @@ def thermal_conductivity(alpha, d, q, xi, a2=None, delta=None, zeta=None, n21=No
     :func:`kurtosis_xi_derivative`; pass others to compare variants. Pole where
     :math:`\xi^*_s = (2q+3)\zeta^*_s - 2\nu^*_{2|1}`, in the domain only if
     :math:`(1+q)\zeta^*_s \ge \nu^*_{2|1}` (q >= 0.75 at small alpha). ``zeta``
-    (:func:`cooling_rate`) and ``n21`` (:func:`nu_2_1`) are computed if not given.
+    (:func:`cooling_rate`) and ``n21`` (:func:`nu_2_1`) are computed if not given;
+    ``at_threshold`` as in :func:`kurtosis_xi_derivative` (the denominator is re-evaluated in
+    double-double near its zero).
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
     a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
     zeta = cooling_rate(a, d) if zeta is None else _f(zeta)
-    delta = kurtosis_xi_derivative(a, d, q, xi, a2, zeta) if delta is None else _f(delta)
+    if delta is None:
+        delta = kurtosis_xi_derivative(a, d, q, xi, a2, zeta, at_threshold=at_threshold)
+    delta = _f(delta)
     n21 = nu_2_1(a, d) if n21 is None else _f(n21)
     num = 2 * (d - 1) / (d * (d + 2)) * (1 + 2 * a2 - (1 + q) * xi * delta)
-    return divide(num, n21, xi / 2, -(q + 1.5) * zeta, label="Eq. (5.15)")
+    return divide(num, n21, xi / 2, -(q + 1.5) * zeta, label="Eq. (5.15)",
+                  exact=_exact(_den_5_15_dd, d, a, q, xi, at_threshold=at_threshold))
 
 
 def heat_flux_density_coefficient(alpha, d, q, xi, a2=None, delta=None, kappa=None, theta_t=None, zeta=None,
@@ -422,7 +490,7 @@ def thermal_conductivity_free_cooling(alpha, d):
     d = _f(d)
     a2 = kurtosis_free_cooling(alpha, d)
     return divide(2 * (d - 1) / (d * (d + 2)) * (1 + 2 * a2), nu_2_1(alpha, d), -2 * cooling_rate(alpha, d),
-                  label="Eq. (5.12)")
+                  label="Eq. (5.12)", exact=_exact(_den_5_12_dd, d, alpha))
 
 
 def heat_flux_density_coefficient_free_cooling(alpha, d, q):
@@ -438,7 +506,8 @@ def heat_flux_density_coefficient_free_cooling(alpha, d, q):
     a2 = kurtosis_free_cooling(alpha, d)
     z, n21 = cooling_rate(alpha, d), nu_2_1(alpha, d)
     kappa = thermal_conductivity_free_cooling(alpha, d)
-    return divide(kappa / (1 + 2 * a2) * (z + n21 * a2), n21, -(2 - q) * z, label="Eq. (5.13)")
+    return divide(kappa / (1 + 2 * a2) * (z + n21 * a2), n21, -(2 - q) * z, label="Eq. (5.13)",
+                  exact=_exact(_den_5_13_dd, d, alpha, q))
 
 
 def free_cooling_poles(d, q):

@@ -104,7 +104,8 @@ def coefficients(model, alpha, d=3, q=0.5, beta=0.5, xi=1.0, variant="derived", 
     xi_in = xi_s if p.xi == THRESHOLD else np.asarray(float(p.xi))
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         if model == "imm":      # at the threshold xi_s is zeta*_s itself (resolve_xi): not computed twice
-            out = _imm(a, p.d, p.q, xi_in, printed, zeta=xi_s if p.xi == THRESHOLD else None)
+            at_threshold = p.xi == THRESHOLD
+            out = _imm(a, p.d, p.q, xi_in, printed, xi_s if at_threshold else None, at_threshold)
         else:
             out = _ihs(a, p.d, p.q, xi_in, printed)
     out = {k: v if np.shape(v) == a.shape else np.full(a.shape, v) for k, v in out.items()}
@@ -138,20 +139,20 @@ def coefficients(model, alpha, d=3, q=0.5, beta=0.5, xi=1.0, variant="derived", 
     return {k: np.asarray(out[k], dtype=float) for k in QUANTITIES if k in out}
 
 
-def _imm(a, d, q, xi, printed, zeta=None):
+def _imm(a, d, q, xi, printed, zeta=None, at_threshold=False):
     # every intermediate once (issue 9 item 12); the _n40, _n21 entries are for beyond_pole
     zeta = imm.cooling_rate(a, d) if zeta is None else zeta
     gamma = imm.drag_steady(a, d, xi, zeta)
     n40, n21 = imm.nu_4_0(a, d), imm.nu_2_1(a, d)
     a2 = imm.kurtosis_steady_printed(a, d, xi) if "E1" in printed else imm.kurtosis_steady(a, d, xi)
-    delta = imm.kurtosis_xi_derivative(a, d, q, xi, a2, zeta, gamma, n40)
+    delta = imm.kurtosis_xi_derivative(a, d, q, xi, a2, zeta, gamma, n40, at_threshold)
     a2_theta = imm.kurtosis_theta_derivative(a, d, q, xi, delta, zeta, n40)
     if "E2" in printed:
         theta = imm.theta_steady_printed(a, d, q, xi, gamma)
         theta_t = imm.theta_term_printed(a, d, q, xi, delta, theta, a2_theta)
     else:
         theta, theta_t = imm.theta_steady(a, d, q, xi, gamma), imm.theta_term(a, d, q, xi, delta, zeta, gamma, n40)
-    kappa = imm.thermal_conductivity(a, d, q, xi, a2, delta, zeta, n21)
+    kappa = imm.thermal_conductivity(a, d, q, xi, a2, delta, zeta, n21, at_threshold)
     return dict(
         zeta=zeta, gamma=gamma, theta=theta, a2=a2, Delta=delta, a2_theta=a2_theta, theta_term=theta_t,
         eta=imm.shear_viscosity(a, d, xi, gamma), kappa=kappa,
