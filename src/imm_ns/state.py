@@ -17,6 +17,16 @@ MODELS = ("imm", "ihs")
 THRESHOLD = "threshold"
 MAX_POINTS = 10_000_000
 
+D_MAX = 10**6
+"""Largest dimension accepted (docs/stability.md, "Domain")."""
+Q_MAX = 100.0
+"""Largest collision-frequency exponent q accepted (docs/stability.md, "Domain")."""
+XI_MAX = 1e100
+"""Largest reduced noise strength xi*_s accepted. Results scale as xi*_s^-2 (Delta, mu*, e*_D) to
+xi*_s (theta) and intermediates reach xi*_s^2 (gamma* xi* in (5.16)-(5.17)), so inside the domain
+every number stays between about 1e-250 and 1e200, far inside float64 (docs/stability.md, "Domain");
+beyond xi*_s ~ 1e154 the formulas overflow."""
+
 
 def as_number(value, where, *, integer=False, what="an integer"):
     """``value`` as a float (or int); strings such as ``'1e-3'`` (YAML 1.1) are accepted."""
@@ -52,9 +62,13 @@ def check_params(d=3, q=0.5, beta=0.5, xi=1.0, where=""):
     d = as_number(d, f"{p}d", integer=True, what="an integer >= 2")
     if d < 2:
         raise InputError(f"{p}d: expected an integer >= 2, got {d}")
+    if d > D_MAX:
+        raise InputError(f"{p}d: {d} is outside the domain (docs/stability.md); allowed: integers 2 <= d <= {D_MAX}")
     q = as_number(q, f"{p}q")
     if q < 0:
         raise InputError(f"{p}q: expected a number >= 0, got {q}")
+    if q > Q_MAX:
+        raise InputError(f"{p}q: {q:g} is outside the domain (docs/stability.md); allowed: 0 <= q <= {Q_MAX:g}")
     beta = as_number(beta, f"{p}beta")
     if beta < 0:
         raise InputError(f"{p}beta: expected a number >= 0, got {beta}")
@@ -64,6 +78,9 @@ def check_params(d=3, q=0.5, beta=0.5, xi=1.0, where=""):
         xi = as_number(xi, f"{p}xi")
         if xi < 0:
             raise InputError(f"{p}xi: expected a number >= 0 or 'threshold', got {xi}")
+        if xi > XI_MAX:
+            raise InputError(f"{p}xi: xi*_s = {xi:g} is outside the domain (docs/stability.md); "
+                             f"allowed: 0 <= xi <= {XI_MAX:g} or 'threshold'")
         if beta == 0:
             raise InputError(f"{p}xi: beta = 0 (stochastic thermostat) fixes xi*_s = zeta*_s; use xi: threshold, got {xi}")
     return Params(d, q, beta, xi)
