@@ -10,6 +10,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 
 import numpy as np
 
@@ -37,6 +38,15 @@ def main():
     for model in ("imm", "ihs"):
         t = best(lambda: coefficients(model, alpha, d=3, q=0.5, beta=0.5, xi=1.0))
         rows.append((f"all coefficients, {model.upper()}, 10^6 alpha points", t, base, "one polynomial (2.19) on the same grid"))
+    for model in ("imm", "ihs"):
+        t = best(lambda: coefficients(model, alpha, d=3, q=0.5, beta=0.0, xi="threshold"))
+        rows.append((f"all coefficients, {model.upper()}, threshold, 10^6 alpha points", t, base,
+                     "one polynomial (2.19) on the same grid"))
+    with warnings.catch_warnings():       # q = 100: every point past a pole, every denominator re-evaluated
+        warnings.simplefilter("ignore")   # in double-double (worst case of numerics.divide)
+        t = best(lambda: coefficients("imm", alpha, d=3, q=100.0, beta=0.5, xi=1.0))
+    rows.append(("all coefficients, IMM, q = 100 (double-double everywhere), 10^6 alpha points", t, base,
+                 "one polynomial (2.19) on the same grid"))
     imp = wall([sys.executable, "-c", "import numpy"])
     exe = [sys.executable, "-m", "imm_ns.cli"]
     rows.append(("`imm-ns table --d 2` (whole process)", wall(exe + ["table", "--d", "2"]), imp, '`python -c "import numpy"`'))
