@@ -43,7 +43,6 @@ from imm_ns import imm  # noqa: E402
 from imm_ns.numerics import condition  # noqa: E402
 
 KEYS = ("a2", "Delta", "eta", "kappa", "mu", "eD", "eta_ratio", "kappa_ratio")
-COND_LIMIT = 1e3      # beyond this the denominator is within 1e-3 relative of a pole: condition reported
 
 
 def _imm_condition(a, d, q, xi):
@@ -58,8 +57,8 @@ def _imm_condition(a, d, q, xi):
 @given(model=st.sampled_from(["imm", "ihs"]), a=st.floats(0.0, 1.0), d=st.integers(2, 8),
        q=st.floats(0.0, 3.0), xi_over=st.floats(0.0, 1e3), threshold=st.booleans())
 def test_float_against_mpmath(model, a, d, q, xi_over, threshold):
-    """Within 1e-12 relative (1e-15 absolute) of the 50-digit reference, except near a pole,
-    where the error is bounded by the reported condition number times 1e-14."""
+    """Within 1e-12 relative (1e-15 absolute) of the 50-digit reference, near a pole too (the
+    condition number is reported); non-finite only at a pole (condition > 1e12)."""
     beta = 0.0 if threshold else 0.5
     if model == "imm":
         z = float(ref.imm_rates(a, d)["zeta"])
@@ -79,7 +78,7 @@ def test_float_against_mpmath(model, a, d, q, xi_over, threshold):
         want = ref.ihs_all(mp.mpf(a), d, th if threshold else xi)
         cond = 1.0
     c = coefficients(model, [a], d=d, q=q, beta=beta, xi=xi)
-    tol = 1e-12 if cond < COND_LIMIT else 1e-14 * cond
+    tol = 1e-12          # near a pole too: the denominator is refined in double-double (docs/stability.md)
     note(f"condition number {cond:.3g}")
     for k in KEYS:
         got, w = c[k][0], float(want[k])

@@ -174,7 +174,7 @@ def test_exhaustive_sweep_against_mpmath(model):
                         z, n40, n21 = imm.cooling_rate(a, d), imm.nu_4_0(a, d), imm.nu_2_1(a, d)
                         cond = max(float(condition(z, -n40 / 2, -q * (xs - z) / 2, -(1 - q) * xs / 2)),
                                    float(condition(n21, xs / 2, -(q + 1.5) * z)))
-                    tol = 1e-12 if cond < 1e3 else 1e-14 * cond
+                    tol = 1e-12                # near poles too (double-double refinement)
                     for key in KEYS:
                         got, want = c[key][k], float(r[key])
                         if np.isfinite(got):

@@ -308,8 +308,9 @@ def kurtosis_xi_derivative(alpha, d, q, xi, a2=None, zeta=None, gamma=None, n40=
     :math:`\zeta^*_s(\alpha)` (then the denominator near its zero uses the exact
     :math:`\zeta^*_s`, not its rounding).
 
-    Near the pole the denominator is re-evaluated in double-double (``numerics.divide``), so a
-    finite result is accurate to rounding up to 16 ulp (relative to its terms) of the zero.
+    Near the pole the denominator is re-evaluated in double-double (``numerics.divide``): a finite
+    result is accurate to ~1e-14 however close to the pole; within the guard
+    :math:`|den| \le 16\epsilon\sum|terms|` it is +-inf/NaN (``docs/stability.md``).
     """
     a, d, q, xi = _f(alpha), _f(d), _f(q), _f(xi)
     a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
