@@ -140,3 +140,21 @@ def test_double_double_primitives():
     x = rng.uniform(-1, 1, 200)
     r = DD(*two_sum(1.0, x)) * DD(*two_sum(1.0, -x)) - 1.0 + DD(x) * x
     assert np.all(np.abs(r.value()) <= 1e-30)
+
+
+def test_refinement_broadcasts_over_d():
+    """The functions broadcast over d as well as alpha; the refined path too (same values as scalars)."""
+    from imm_ns import imm
+    a = np.array([[1 / 3 + 3e-13], [1 / 9 - 2e-13], [0.3]])
+    d = np.array([2, 3, 4])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PoleWarning)
+        grid = imm.thermal_conductivity_free_cooling(a, d)
+        mu = imm.heat_flux_density_coefficient_free_cooling(a, d, 0.0)
+        for i in range(3):
+            for j in range(3):
+                assert grid[i, j] == imm.thermal_conductivity_free_cooling(a[i, 0], d[j])
+                assert mu[i, j] == imm.heat_flux_density_coefficient_free_cooling(a[i, 0], d[j], 0.0)
+    for i, dd in ((0, 2), (1, 3)):                 # next to a pole: refined, and right
+        want = float(ref.imm_free_cooling(mp.mpf(a[i, 0]), dd, 0.5)["kappa_free_cooling"])
+        assert abs(grid[i, i] / want - 1) <= RTOL

@@ -263,12 +263,10 @@ def _den_5_13_dd(a, d, q):
 def _exact(fn, d, alpha, *args, **kwargs):
     """``divide``'s ``exact`` callback: ``fn(alpha, d, *args)`` (K x a denominator above) on the
     masked points, divided by K = 4d(d+2) or 8d(d+2) (8d(d+2) for (4.17))."""
-    d = float(d)
-    k = (8 if fn is _den_4_17_dd else 4) * d * (d + 2)
-
     def refined(mask):
-        a, *rest = at(mask, alpha, *args)
-        return fn(a, d, *rest, **kwargs).value() / k
+        a, dm, *rest = at(mask, alpha, d, *args)          # d may be an array too (broadcasting)
+        k = (8 if fn is _den_4_17_dd else 4) * dm * (dm + 2)
+        return fn(a, dm, *rest, **kwargs).value() / k
     return refined
 
 

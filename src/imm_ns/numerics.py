@@ -119,6 +119,7 @@ class DD:
     """
 
     __slots__ = ("hi", "lo")
+    __array_ufunc__ = None      # ndarray (op) DD defers to DD's reflected operators
 
     def __init__(self, hi, lo=0.0):
         self.hi = np.asarray(hi, dtype=float)
