@@ -1,7 +1,8 @@
 """Benchmarks (not tests): run with `python benchmarks/run.py`. Prints a markdown table.
 
-Each timing is the median of several repeats and is reported with a ratio to a baseline
-measured in the same run on the same machine, so the numbers survive a noisy, shared machine.
+Each timing is the median of several repeats (CPU time of this process for in-process work, wall
+time for whole processes) and is reported with a ratio to a baseline measured in the same run on
+the same machine, so the numbers survive a noisy, shared machine.
 """
 from __future__ import annotations
 
@@ -18,17 +19,19 @@ from imm_ns import imm
 from imm_ns.transport import coefficients
 
 
-def best(fn, repeat=5):
+def best(fn, repeat=5, clock=time.process_time):
+    """Median over ``repeat`` runs; in-process timings use this process's CPU time, which a busy
+    shared machine disturbs less than wall time (numpy runs these on one thread)."""
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times)
 
 
 def wall(cmd, repeat=5):
-    return best(lambda: subprocess.run(cmd, check=True, capture_output=True), repeat)
+    return best(lambda: subprocess.run(cmd, check=True, capture_output=True), repeat, clock=time.perf_counter)
 
 
 def main():
