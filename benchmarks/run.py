@@ -1,7 +1,8 @@
 """Benchmarks (not tests): run with `python benchmarks/run.py`. Prints a markdown table.
 
-Each timing is the median of several repeats and is reported with a ratio to a baseline
-measured in the same run on the same machine, so the numbers survive a noisy, shared machine.
+Each timing is the median of several repeats (CPU time of this process for in-process work, wall
+time for whole processes) and is reported with a ratio to a baseline measured in the same run on
+the same machine, so the numbers survive a noisy, shared machine.
 """
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 
 import numpy as np
 
@@ -17,17 +19,19 @@ from imm_ns import imm
 from imm_ns.transport import coefficients
 
 
-def best(fn, repeat=5):
+def best(fn, repeat=5, clock=time.process_time):
+    """Median over ``repeat`` runs; in-process timings use this process's CPU time, which a busy
+    shared machine disturbs less than wall time (numpy runs these on one thread)."""
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times)
 
 
 def wall(cmd, repeat=5):
-    return best(lambda: subprocess.run(cmd, check=True, capture_output=True), repeat)
+    return best(lambda: subprocess.run(cmd, check=True, capture_output=True), repeat, clock=time.perf_counter)
 
 
 def main():
@@ -37,6 +41,15 @@ def main():
     for model in ("imm", "ihs"):
         t = best(lambda: coefficients(model, alpha, d=3, q=0.5, beta=0.5, xi=1.0))
         rows.append((f"all coefficients, {model.upper()}, 10^6 alpha points", t, base, "one polynomial (2.19) on the same grid"))
+    for model in ("imm", "ihs"):
+        t = best(lambda: coefficients(model, alpha, d=3, q=0.5, beta=0.0, xi="threshold"))
+        rows.append((f"all coefficients, {model.upper()}, threshold, 10^6 alpha points", t, base,
+                     "one polynomial (2.19) on the same grid"))
+    with warnings.catch_warnings():       # q = 100: every point past a pole, every denominator re-evaluated
+        warnings.simplefilter("ignore")   # in double-double (worst case of numerics.divide)
+        t = best(lambda: coefficients("imm", alpha, d=3, q=100.0, beta=0.5, xi=1.0))
+    rows.append(("all coefficients, IMM, q = 100 (double-double everywhere), 10^6 alpha points", t, base,
+                 "one polynomial (2.19) on the same grid"))
     imp = wall([sys.executable, "-c", "import numpy"])
     exe = [sys.executable, "-m", "imm_ns.cli"]
     rows.append(("`imm-ns table --d 2` (whole process)", wall(exe + ["table", "--d", "2"]), imp, '`python -c "import numpy"`'))
