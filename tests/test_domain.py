@@ -47,7 +47,7 @@ def test_table_rejects_huge_xi(xi):
     r = CliRunner().invoke(main, ["table", "--d", "2", "--xi", xi, "--format", "json"])
     assert r.exit_code == 2, r.output
     err = r.stderr.strip()
-    assert err.startswith("imm-ns: error: table: xi: ") and "\n" not in err and "allowed:" in err
+    assert err.startswith("imm-ns: error: --xi: ") and "\n" not in err and "allowed:" in err
     assert r.stdout == ""
 
 
