@@ -335,10 +335,15 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
                                        f"command again to resume") from None
         if sys.stderr.isatty():
             click.echo("", err=True)
+        if "wall_run_s" not in r:          # a concurrent identical run finished it while this one waited
+            cached = True
+            click.echo("(result of a concurrent identical run, reused: the wall time shown is that run's)", err=True)
         again = r.get("resumed_from")
-        took = (f"this run: {r['wall_run_s']:.3g} s of simulation" + (f" (+ {r['compile_s']:.2g} s loading or "
-                f"compiling the kernels)" if r["compile_s"] >= 0.05 else ""))
-        if again:
+        took = "" if cached else (f"this run: {r['wall_run_s']:.3g} s of simulation" + (
+            f" (+ {r['compile_s']:.2g} s loading or compiling the kernels)" if r["compile_s"] >= 0.05 else ""))
+        if cached:
+            pass
+        elif again:
             click.echo(f"resumed from a checkpoint at sample {again['samples']} ({again['collisions']:.3e} "
                        f"collisions, {again['wall_s']:.3g} s in earlier runs); {took}; total {r['wall_s']:.3g} s",
                        err=True)

@@ -13,14 +13,70 @@ Two places are looked in, in this order:
    shipped figures, so that re-plotting them costs no simulation from any folder.
 
 ``--resim`` ignores both and overwrites the writable cache.
+
+Every entry is validated when read (:func:`check_entry`): a JSON object with the result's fields,
+finite values, the parameters, stopping rule and simulator version of the key it is filed under, and
+a SHA-256 checksum of its own payload (so an edited or truncated file, or another point's result,
+is never used). An entry that fails is reported once (a warning), moved aside as
+``<key>.json.corrupt-<time>`` and recomputed.
+
+Concurrent identical runs: :func:`point_lock` is an exclusive lock per key (``<key>.lock``,
+``fcntl.flock``), so a second run of the same point waits for the first and then reuses its result.
 """
 from __future__ import annotations
 
+import hashlib
 import json
+import math
 import os
+import time
+import warnings
+from contextlib import contextmanager
+from dataclasses import asdict
 from pathlib import Path
 
 from ..records import atomic_write
+
+REQUIRED = {"a2": float, "a2_err": float, "T": float, "T_err": float, "samples": int, "collisions": int,
+            "wall_s": float, "xi_reached": float, "a2_theory": float, "params": dict, "sim_version": str,
+            "stopping": dict}
+MAX_ENTRY_BYTES = 1 << 20
+
+
+class CorruptEntry(ValueError):
+    """A cache entry or checkpoint that cannot be trusted; the message says why."""
+
+
+def checksum(payload):
+    """SHA-256 of the canonical JSON of an entry without its ``checksum`` field."""
+    body = {k: v for k, v in payload.items() if k != "checksum"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def check_entry(entry, params, stopping):
+    """Raise :class:`CorruptEntry` unless ``entry`` is a trustworthy result of ``params``/``stopping``."""
+    from .simulate import SIM_VERSION
+    if not isinstance(entry, dict):
+        raise CorruptEntry(f"not a JSON object ({type(entry).__name__})")
+    for key, kind in REQUIRED.items():
+        v = entry.get(key)
+        if kind is float and isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)
+        if not isinstance(v, kind) or isinstance(v, bool):
+            raise CorruptEntry(f"field {key!r} missing or not {kind.__name__}")
+    if entry.get("checksum") != checksum(entry):
+        raise CorruptEntry("checksum mismatch (edited or damaged)")
+    if entry["sim_version"] != SIM_VERSION:
+        raise CorruptEntry(f"simulator version {entry['sim_version']!r}, expected {SIM_VERSION!r}")
+    if entry["params"] != json.loads(json.dumps(asdict(params), default=str)):
+        raise CorruptEntry("its parameters are not those of the point it is filed under")
+    if entry["stopping"] != json.loads(json.dumps(stopping)):
+        raise CorruptEntry("its stopping rule is not that of the point it is filed under")
+    for key in ("a2", "T", "xi_reached", "wall_s"):
+        if not math.isfinite(entry[key]):
+            raise CorruptEntry(f"{key} is not finite")
+    if not (entry["T"] > 0 and entry["collisions"] > 0 and entry["samples"] > 0 and entry["a2"] > -1):
+        raise CorruptEntry("implausible values (T, collisions and samples must be positive, a2 > -1)")
 
 SHIPPED = Path(__file__).resolve().parents[1] / "data" / "dsmc"
 
@@ -43,12 +99,43 @@ def paths(params, stopping, folder=None):
     return base / f"{key}.json", base / f"{key}.ckpt.npz"
 
 
+def _read(path, params, stopping):
+    """A validated entry from ``path``, or None (missing, or corrupt: warned about and moved aside)."""
+    try:
+        if not path.is_file():
+            return None
+        if path.stat().st_size > MAX_ENTRY_BYTES:
+            raise CorruptEntry(f"larger than {MAX_ENTRY_BYTES} bytes")
+        try:
+            entry = json.loads(path.read_bytes().decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+            raise CorruptEntry(f"not valid JSON ({type(exc).__name__})") from None
+        check_entry(entry, params, stopping)
+        return entry
+    except CorruptEntry as exc:
+        aside = path.with_name(f"{path.name}.corrupt-{time.strftime('%Y%m%dT%H%M%S')}-{os.getpid()}")
+        try:
+            if path.parent.resolve() == SHIPPED.resolve():
+                raise OSError("shipped results are read-only")
+            os.replace(path, aside)
+            what = f"moved aside to {aside.name}; it will be recomputed"
+        except OSError:
+            what = "ignored"
+        warnings.warn(f"{path}: untrustworthy DSMC cache entry ({exc}); {what}", stacklevel=2)
+        return None
+    except OSError as exc:
+        warnings.warn(f"{path}: cannot read DSMC cache entry ({exc.strerror or exc}); ignored", stacklevel=2)
+        return None
+
+
 def load(params, stopping, folder=None):
-    """The stored result of one point (writable cache first, then the shipped results), or None."""
+    """The stored result of one point (writable cache first, then the shipped results), or None.
+    Each entry is validated (:func:`check_entry`); a corrupt one is moved aside with a warning."""
     path, _ = paths(params, stopping, folder)
     for candidate in (path, SHIPPED / path.name):
-        if candidate.is_file():
-            return json.loads(candidate.read_text())
+        hit = _read(candidate, params, stopping)
+        if hit is not None:
+            return hit
     return None
 
 
@@ -60,10 +147,42 @@ def where(params, stopping, folder=None):
     return "shipped" if (SHIPPED / path.name).is_file() else None
 
 
+def entry(result, stopping):
+    """The JSON object stored for a result: the result, its stopping rule and their checksum."""
+    body = json.loads(json.dumps({**result, "stopping": stopping}, default=str))
+    return {**body, "checksum": checksum(body)}
+
+
 def store(params, stopping, result, folder=None):
     """Write one point's result into the writable cache and drop its checkpoint."""
     path, ckpt = paths(params, stopping, folder)
-    atomic_write(path, json.dumps({**result, "stopping": stopping}, indent=1, sort_keys=True) + "\n")
+    atomic_write(path, json.dumps(entry(result, stopping), indent=1, sort_keys=True) + "\n")
     if ckpt.exists():
         ckpt.unlink()
     return path
+
+
+@contextmanager
+def point_lock(params, stopping, folder=None, on_wait=None):
+    """Hold the exclusive lock of one point while it is simulated (POSIX ``flock``; elsewhere no-op).
+
+    ``on_wait`` is called once if another process holds it (then this one blocks until it is free).
+    """
+    path, _ = paths(params, stopping, folder)
+    try:
+        import fcntl
+    except ImportError:                 # not POSIX: no lock
+        yield
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(".lock"), "a+") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            if on_wait:
+                on_wait()
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)

@@ -238,14 +238,32 @@ class Simulation:
         self.xi_target, self.zeta_theory, self.a2_theory = theory(self.p)
         self.checkpoint = Path(checkpoint) if checkpoint else None
         self.checkpoint_every = checkpoint_every or int(os.environ.get("IMM_NS_CHECKPOINT_EVERY", "50"))
+        self._fresh()
         if self.checkpoint and self.checkpoint.exists():
-            self._load()
-        else:
-            self._fresh()
+            self._restore()
         self.resumed_from = ({"samples": len(self.a2s), "collisions": int(self.collisions), "wall_s": self.wall}
                              if self.a2s else None)
         self.compile_s = self._warmup()
         self.wall_run = 0.0
+
+    def _restore(self):
+        """Resume from the checkpoint, or (corrupt: warned about once, moved aside) start afresh."""
+        import warnings
+
+        from .cache import CorruptEntry
+        try:
+            self._load()
+        except CorruptEntry as exc:
+            self._fresh()
+            aside = self.checkpoint.with_name(f"{self.checkpoint.name}.corrupt-{time.strftime('%Y%m%dT%H%M%S')}-"
+                                              f"{os.getpid()}")
+            try:
+                os.replace(self.checkpoint, aside)
+                what = f"moved aside to {aside.name}"
+            except OSError:
+                what = "left in place"
+            warnings.warn(f"{self.checkpoint}: untrustworthy checkpoint ({exc}); {what}; starting afresh",
+                          stacklevel=3)
 
     def _warmup(self):
         """Compile (or load from numba's cache) every kernel the run calls, on a 4-particle copy of
@@ -291,26 +309,75 @@ class Simulation:
         self.exceed = 0
         self.wall = 0.0
 
+    def _arrays(self):
+        return dict(s=np.ascontiguousarray(self.s), a2s=np.array(self.a2s, dtype=float), Ts=np.array(self.Ts, dtype=float),
+                    scalars=np.array([self.t, self.F, self.gmax, self.p_acc, self.collisions, self.attempts,
+                                      self.exceed, self.wall], dtype=float),
+                    rng=np.array(json.dumps(self.rng.bit_generator.state)), st=np.asarray(self.st, dtype=np.uint64),
+                    key=np.array(self.p.key()))
+
+    @staticmethod
+    def _digest(arrays):
+        h = hashlib.sha256()
+        for name in sorted(arrays):
+            a = np.ascontiguousarray(arrays[name])
+            h.update(name.encode() + str(a.dtype).encode() + str(a.shape).encode() + a.tobytes())
+        return h.hexdigest()
+
     def _save(self):
-        tmp = self.checkpoint.with_name(self.checkpoint.name + ".tmp.npz")
-        np.savez(tmp, s=self.s, a2s=np.array(self.a2s), Ts=np.array(self.Ts),
-                 scalars=np.array([self.t, self.F, self.gmax, self.p_acc, self.collisions, self.attempts, self.exceed,
-                                   self.wall]),
-                 rng=np.array(json.dumps(self.rng.bit_generator.state)), st=self.st, key=np.array(self.p.key()))
-        os.replace(tmp, self.checkpoint)
+        """Write the checkpoint atomically through a temporary file of a unique name (two runs of the
+        same point never share one), with a SHA-256 digest of every array."""
+        import tempfile
+        arrays = self._arrays()
+        fd, tmp = tempfile.mkstemp(prefix=f".{self.checkpoint.name}.{os.getpid()}.", suffix=".tmp",
+                                   dir=self.checkpoint.parent)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, digest=np.array(self._digest(arrays)), **arrays)
+            os.replace(tmp, self.checkpoint)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
 
     def _load(self):
-        with np.load(self.checkpoint, allow_pickle=False) as z:
-            if str(z["key"]) != self.p.key():
-                raise InputError(f"{self.checkpoint}: checkpoint of other parameters; remove it or use --resim")
-            self.s = particle_state(self.p.particles, self.p.d)
-            self.s[...] = z["s"]
-            self.a2s, self.Ts = list(z["a2s"]), list(z["Ts"])
-            t, self.F, self.gmax, self.p_acc, coll, att, exc, self.wall = z["scalars"]
-            self.t, self.collisions, self.attempts, self.exceed = float(t), int(coll), int(att), int(exc)
-            self.rng = np.random.Generator(np.random.PCG64())
-            self.rng.bit_generator.state = json.loads(str(z["rng"]))
-            self.st = z["st"].copy()
+        """Restore a checkpoint, checking everything before trusting it (raises CorruptEntry)."""
+        from .cache import CorruptEntry
+        n, d = self.p.particles, self.p.d
+        try:
+            with open(self.checkpoint, "rb") as fh, np.load(fh, allow_pickle=False) as z:
+                arrays = {k: z[k] for k in ("s", "a2s", "Ts", "scalars", "rng", "st", "key")}
+                digest = str(z["digest"])
+        except Exception as exc:            # truncated, empty, not a zip, a missing array, pickled data...
+            raise CorruptEntry(f"unreadable ({type(exc).__name__}: {exc})") from None
+        if digest != self._digest(arrays):
+            raise CorruptEntry("digest mismatch (edited or damaged)")
+        if str(arrays["key"]) != self.p.key():
+            raise CorruptEntry("checkpoint of other parameters")
+        shapes = {"s": (n, d + 1), "scalars": (8,), "st": (8,)}
+        for k, shape in shapes.items():
+            if arrays[k].shape != shape:
+                raise CorruptEntry(f"array {k} has shape {arrays[k].shape}, expected {shape}")
+        if arrays["st"].dtype != np.uint64 or arrays["s"].dtype != np.float64:
+            raise CorruptEntry("wrong dtype")
+        a2s, Ts = arrays["a2s"], arrays["Ts"]
+        if a2s.ndim != 1 or a2s.shape != Ts.shape:
+            raise CorruptEntry("sample series of different lengths")
+        if not (np.all(np.isfinite(arrays["s"])) and np.all(np.isfinite(a2s)) and np.all(np.isfinite(Ts))
+                and np.all(np.isfinite(arrays["scalars"])) and np.all(Ts > 0)):
+            raise CorruptEntry("non-finite or non-positive values")
+        try:
+            rng = np.random.Generator(np.random.PCG64())
+            rng.bit_generator.state = json.loads(str(arrays["rng"]))
+        except (ValueError, TypeError, KeyError) as exc:
+            raise CorruptEntry(f"bad generator state ({exc})") from None
+        self.s = particle_state(n, d)
+        self.s[...] = arrays["s"]
+        self.a2s, self.Ts = list(a2s), list(Ts)
+        t, self.F, self.gmax, self.p_acc, coll, att, exc, self.wall = arrays["scalars"]
+        self.t, self.collisions, self.attempts, self.exceed = float(t), int(coll), int(att), int(exc)
+        self.rng = rng
+        self.st = arrays["st"].copy()
 
     # --- dynamics ---------------------------------------------------------
     def _chunk(self):

@@ -40,19 +40,28 @@ def run_point(params, stopping, folder=None, resim=False, progress=False):
         hit = cache.load(params, stopping, folder)
         if hit is not None:
             return hit
-    path, ckpt = cache.paths(params, stopping, folder)
-    if resim and ckpt.exists():
-        ckpt.unlink()
-    ckpt.parent.mkdir(parents=True, exist_ok=True)
-    sim = Simulation(params, checkpoint=ckpt)
-    if progress and sim.resumed_from:
-        r = sim.resumed_from
-        sys.stderr.write(f"resuming {_label(params)} from its checkpoint at sample {r['samples']} "
-                         f"({r['collisions']:.3e} collisions, {r['wall_s']:.1f} s of earlier runs)\n")
-    res = sim.run(accuracy=stopping.get("accuracy"), max_samples=stopping.get("samples"),
-                  progress=_progress if progress else None)
-    if res["samples"] and res["a2"] == res["a2"]:          # never cache a run without an estimate
-        cache.store(params, stopping, res, folder)
+
+    def waiting():
+        sys.stderr.write(f"{_label(params)}: another run of the same point holds its lock; waiting for it\n")
+
+    with cache.point_lock(params, stopping, folder, on_wait=waiting):
+        if not resim:                   # a concurrent identical run may have finished meanwhile
+            hit = cache.load(params, stopping, folder)
+            if hit is not None:
+                return hit
+        path, ckpt = cache.paths(params, stopping, folder)
+        if resim and ckpt.exists():
+            ckpt.unlink()
+        ckpt.parent.mkdir(parents=True, exist_ok=True)
+        sim = Simulation(params, checkpoint=ckpt)
+        if progress and sim.resumed_from:
+            r = sim.resumed_from
+            sys.stderr.write(f"resuming {_label(params)} from its checkpoint at sample {r['samples']} "
+                             f"({r['collisions']:.3e} collisions, {r['wall_s']:.1f} s of earlier runs)\n")
+        res = sim.run(accuracy=stopping.get("accuracy"), max_samples=stopping.get("samples"),
+                      progress=_progress if progress else None)
+        if res["samples"] and res["a2"] == res["a2"]:          # never cache a run without an estimate
+            cache.store(params, stopping, res, folder)
     return {**res, "resumed_from": sim.resumed_from, "wall_run_s": sim.wall_run, "compile_s": sim.compile_s}
 
 
