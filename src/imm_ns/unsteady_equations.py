@@ -1,0 +1,228 @@
+r"""The unsteady equations of IMM at fixed :math:`\theta`: (4.16), its :math:`\theta`-derivative (4.18.1),
+(5.4)-(5.6) and (5.10), each written as one linear first-order ODE
+
+.. math:: -(1+q)\Lambda^*\xi^*\,y'(\xi^*) + P_y(\xi^*)\,y = S_y(\xi^*),
+          \qquad \Lambda^* = \xi^* - 2\gamma^* - \zeta^*\ \text{(5.7)},\quad
+          \gamma^* = \theta\xi^{*q/(1+q)}\ \text{(4.11)}.
+
+The prefactor is the paper's :math:`(1+q)[(2\beta T^*-1)\xi^*+\zeta^*]\xi^*` of (4.16), since
+:math:`2\beta T^*\xi^* = 2\gamma^*` by (4.11). In time, :math:`d\xi^*/d\tau = -(1+q)\xi^*\Lambda^*` and
+:math:`dy/d\tau = S_y - P_y y` (:math:`d\tau = \nu\,dt`): every solution is a trajectory.
+
+Positions are written through :math:`x = \xi^*/\xi^*_s - 1` (and :math:`1+x`) so that
+:math:`\Lambda^* = \xi^*_s\,x\,L(x)` has no cancellation near the steady point; ``x`` and ``xp1`` come
+from the solver's variable exactly. ``docs/unsteady.md`` derives every line.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import imm
+
+NAMES = ("a2", "a2_theta", "eta", "kappa", "mu", "eD")
+
+
+@dataclass(frozen=True)
+class Model:
+    """Constants of one (d, q, alpha, theta): the collisional rates (2.17)-(2.20), zeta* (2.12.1), xi*_s, gamma*_s."""
+
+    d: int
+    q: float
+    alpha: float
+    theta: float
+    zeta: float
+    nu02: float
+    nu21: float
+    nu40: float
+    lam1: float
+    xi_s: float
+    gamma_s: float
+
+    @property
+    def p(self):
+        return self.q / (1 + self.q)
+
+    @property
+    def c(self):
+        return 2 * (self.d - 1) / (self.d * (self.d + 2))
+
+    @property
+    def A0(self):
+        """Inhomogeneous term of (4.16): d lambda_1*/(d+2) + 2 zeta* - nu*_{4|0}."""
+        return self.d / (self.d + 2) * self.lam1 + 2 * self.zeta - self.nu40
+
+    @property
+    def a2_s(self):
+        """Steady a2, Eq. (3.13) (closed form of :func:`imm.kurtosis_steady`)."""
+        return float(imm.kurtosis_steady(self.alpha, self.d, self.xi_s))
+
+    @property
+    def lambda_T(self):
+        r"""Relaxation rate of the temperature at the steady point, :math:`(1+q)\xi_s\Lambda'_s = \xi^*_s + q\zeta^*`."""
+        return self.xi_s + self.q * self.zeta
+
+
+def steady_point(zeta, q, theta):
+    r"""The root :math:`\xi^*_s` of :math:`\Lambda^*(\xi) = \xi - 2\theta\xi^{q/(1+q)} - \zeta^* = 0` (Eq. 5.7).
+
+    :math:`\Lambda^*` is convex with :math:`\Lambda^*(0) < 0`, so the root is unique; Newton's method
+    from the upper bound :math:`(2\theta)^{1+q} + (1+q)\zeta^*` (Young's inequality) decreases monotonically to it.
+    """
+    if theta == 0:
+        return float(zeta)
+    if q == 0:
+        return float(zeta + 2 * theta)
+    p = q / (1 + q)
+    x = (2 * theta) ** (1 + q) + (1 + q) * zeta
+    for _ in range(200):
+        f = x - 2 * theta * x**p - zeta
+        fp = 1 - 2 * theta * p * x ** (p - 1)
+        step = f / fp
+        x_new = x - step
+        if not x_new < x or x_new <= 0:
+            break
+        x = x_new
+    return float(x)
+
+
+def make_model(d, q, alpha, theta):
+    """A :class:`Model` from the paper's parameters (collisional rates from :mod:`imm_ns.imm`)."""
+    f = lambda v: float(v)  # noqa: E731
+    z = f(imm.cooling_rate(alpha, d))
+    xi_s = steady_point(z, q, theta)
+    return Model(d, q, alpha, theta, z, f(imm.nu_0_2(alpha, d)), f(imm.nu_2_1(alpha, d)), f(imm.nu_4_0(alpha, d)),
+                 f(imm.lambda_1(alpha, d)), xi_s, (xi_s - z) / 2)
+
+
+def lambda_factor(m, x, lxp1):
+    r""":math:`L(x) = \Lambda^*/(\xi^*_s x)`, without cancellation: :math:`L = 1-(1-\zeta^*/\xi^*_s)\,
+    \mathrm{expm1}(p\ln(1+x))/x`, :math:`p = q/(1+q)` (uses :math:`2\theta\xi_s^{*p} = \xi^*_s-\zeta^*`).
+    ``lxp1`` is ln(1+x), computed by the caller without rounding 1+x."""
+    x = np.asarray(x, dtype=float)
+    if m.p == 0:
+        return np.ones_like(x)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.expm1(m.p * lxp1) / x
+    e = np.where(x == 0, m.p, e)
+    return 1 - (1 - m.zeta / m.xi_s) * e
+
+
+def state(m, x, xp1, lxp1):
+    """xi*, Lambda*, gamma* and L at positions ``x`` (dict of arrays); ``lxp1`` = ln(1+x) exactly."""
+    L = lambda_factor(m, x, lxp1)
+    xi = m.xi_s * xp1
+    return {"x": x, "xp1": xp1, "xi": xi, "L": L, "Lam": m.xi_s * x * L, "gamma": m.gamma_s * np.exp(m.p * lxp1)}
+
+
+# --- P_y and S_y of each equation --------------------------------------------------------------
+
+def rate_a2(m, s):
+    """P of (4.16) (also of its theta-derivative (4.18.1)): nu*_{4|0} - 2 zeta* + 2 xi*."""
+    return m.nu40 - 2 * m.zeta + 2 * s["xi"]
+
+
+def source_a2_deviation(m, s):
+    """S for v = a2 - a2_s in (4.16): A0 - B a2_s = -2 xi*_s x a2_s (since B_s a2_s = A0, Eq. 3.12)."""
+    return -2 * m.xi_s * s["x"] * m.a2_s
+
+
+def a2_slope(m, s, u):
+    r""":math:`\partial a_2/\partial\xi^*` from (4.16) given :math:`u = (a_2-a_{2,s})/x`: (B u + 2ξ_s a2_s)/((1+q)ξ_s L ξ)."""
+    return (rate_a2(m, s) * u + 2 * m.xi_s * m.a2_s) / ((1 + m.q) * m.xi_s * s["L"] * s["xi"])
+
+
+def source_a2_theta(m, s, a2p):
+    """S of (4.18.1) for b = da2/dtheta at fixed xi*: -2(1+q) xi*^{(1+2q)/(1+q)} da2/dxi*."""
+    return -2 * (1 + m.q) * s["xi"] ** ((1 + 2 * m.q) / (1 + m.q)) * a2p
+
+
+def rate_eta(m, s):
+    """P of (5.4): (1-q) Lambda* + nu*_{0|2} + 2 gamma*."""
+    return (1 - m.q) * s["Lam"] + m.nu02 + 2 * s["gamma"]
+
+
+def source_eta(m, s):
+    """S of (5.4): 2/(d+2)."""
+    return np.full_like(s["xi"], 2 / (m.d + 2))
+
+
+def rate_kappa(m, s):
+    """P of (5.5): (1-q) Lambda* + Lambda* - xi* - q zeta* + nu*_{2|1} + 3 gamma*."""
+    return (2 - m.q) * s["Lam"] - s["xi"] - m.q * m.zeta + m.nu21 + 3 * s["gamma"]
+
+
+def source_kappa(m, s, a2, a2p):
+    """S of (5.5): 2(d-1)/(d(d+2)) [1 + 2 a2 - (1+q) xi* da2/dxi*]."""
+    return m.c * (1 + 2 * a2 - (1 + m.q) * s["xi"] * a2p)
+
+
+def rate_mu(m, s):
+    """P of (5.6): (2-q) Lambda* + nu*_{2|1} + 3 gamma*."""
+    return (2 - m.q) * s["Lam"] + m.nu21 + 3 * s["gamma"]
+
+
+def source_mu(m, s, a2, a2p, b, kappa):
+    """S of (5.6): zeta* kappa* + 2(d-1)/(d(d+2)) [a2 - theta/(1+q) da2/dtheta - xi* da2/dxi*]."""
+    return m.zeta * kappa + m.c * (a2 - m.theta / (1 + m.q) * b - s["xi"] * a2p)
+
+
+def rate_eD(m, s):
+    """P of (5.10): (2-q) Lambda* + nu*_{4|0} + 4 gamma*."""
+    return (2 - m.q) * s["Lam"] + m.nu40 + 4 * s["gamma"]
+
+
+def source_eD(m, s, a2p, b):
+    """S of (5.10) (sign of (a23) corrected, errata): -(2(1+q)+d)/(2d) xi* da2/dxi* - theta/(2(1+q)) da2/dtheta."""
+    return -(2 * (1 + m.q) + m.d) / (2 * m.d) * s["xi"] * a2p - m.theta / (2 * (1 + m.q)) * b
+
+
+# --- the two ends and the steady point -----------------------------------------------------------
+
+def far_cooling_rates(m):
+    r"""Limits :math:`P_y(\xi^*\to 0)` (T -> infinity at fixed theta); y's normal solution is selected there iff > 0.
+
+    For q > 0, :math:`\Lambda^* \to -\zeta^*`, :math:`\gamma^*\to 0`; for q = 0,
+    :math:`\Lambda^*\to-(\zeta^*+2\theta)`, :math:`\gamma^* = \theta`.
+    """
+    lam0, g0 = (-(m.zeta + 2 * m.theta), m.theta) if m.q == 0 else (-m.zeta, 0.0)
+    return {"a2": m.nu40 - 2 * m.zeta, "a2_theta": m.nu40 - 2 * m.zeta,
+            "eta": (1 - m.q) * lam0 + m.nu02 + 2 * g0,
+            "kappa": (2 - m.q) * lam0 - m.q * m.zeta + m.nu21 + 3 * g0,
+            "mu": (2 - m.q) * lam0 + m.nu21 + 3 * g0,
+            "eD": (2 - m.q) * lam0 + m.nu40 + 4 * g0}
+
+
+def free_end_values(m):
+    r"""The normal solution at :math:`\xi^*\to 0` (S_y/P_y there): (5.11)-(5.13) and e*_D = 0 for q > 0."""
+    r = far_cooling_rates(m)
+    a2 = m.A0 / r["a2"]
+    kappa = m.c * (1 + 2 * a2) / r["kappa"]
+    return {"a2": a2, "a2_theta": 0.0, "eta": 2 / (m.d + 2) / r["eta"], "kappa": kappa,
+            "mu": (m.zeta * kappa + m.c * a2) / r["mu"], "eD": 0.0}
+
+
+def exponents(m):
+    r"""k_y = P_y(xi*_s)/lambda_T: near xi*_s two solutions of y's equation differ by C|xi* - xi*_s|^{k_y}."""
+    P = {"a2": m.nu40 - 2 * m.zeta + 2 * m.xi_s, "eta": m.nu02 + 2 * m.gamma_s,
+         "kappa": m.nu21 + 3 * m.gamma_s - m.xi_s - m.q * m.zeta, "mu": m.nu21 + 3 * m.gamma_s,
+         "eD": m.nu40 + 4 * m.gamma_s}
+    P["a2_theta"] = P["a2"]
+    return {k: P[k] / m.lambda_T for k in NAMES}
+
+
+def steady_values(m):
+    """Every coefficient at xi* = xi*_s: Eqs. (3.13), (4.19), (5.14)-(5.17) as implemented in :mod:`imm_ns.imm`."""
+    a, d, q, xs = m.alpha, m.d, m.q, m.xi_s
+    f = lambda v: float(v)  # noqa: E731
+    return {"a2": m.a2_s, "a2_theta": f(imm.kurtosis_theta_derivative(a, d, q, xs)),
+            "eta": f(imm.shear_viscosity(a, d, xs)), "kappa": f(imm.thermal_conductivity(a, d, q, xs)),
+            "mu": f(imm.heat_flux_density_coefficient(a, d, q, xs)), "eD": f(imm.fourth_moment_coefficient(a, d, q, xs))}
+
+
+def isclose_int(k, tol=0.05):
+    """Distance of k to the nearest integer >= 1 when below ``tol`` (resonance: Taylor series ill-conditioned)."""
+    n = max(1, round(k))
+    return abs(k - n) < tol and math.isfinite(k)
