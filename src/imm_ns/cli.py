@@ -127,7 +127,10 @@ def list_figures():
 @click.option("--model", "model", default="both", show_default=True, help="imm, ihs or both.")
 @click.option("--variant", "variant", default="derived", show_default=True, help="derived, printed, or errata ids (E1,E3).")
 @click.option("--format", "fmt", default="text", show_default=True, help="text, csv or json.")
-def table(d, alpha, xi, beta, q, model, variant, fmt):
+@click.option("--theta", "theta", default=None, help="Unsteady IMM at fixed theta (Eq. 4.12): one --alpha, --xi "
+              "a list of xi* (may include xi_s) or START:STOP:NUM (docs/unsteady.md).")
+@click.pass_context
+def table(ctx, d, alpha, xi, beta, q, model, variant, fmt, theta):
     """Every coefficient of both models on an alpha grid (defaults: the parameters of Figs. 3-6)."""
     from .state import check_params, parse_alpha_option
     from .table import render_table, table_rows
@@ -135,6 +138,8 @@ def table(d, alpha, xi, beta, q, model, variant, fmt):
     from .variants import parse_variant, variant_name
     if fmt not in FORMATS:
         raise InputError(f"--format: unknown format {fmt!r}; allowed: {', '.join(FORMATS)}")
+    if theta is not None:
+        return _table_theta(ctx, d, alpha, xi, q, model, variant, fmt, theta)
     if model not in ("imm", "ihs", "both"):
         raise InputError(f"--model: unknown model {model!r}; allowed: imm, ihs, both")
     variant = variant_name(parse_variant(variant, "--variant"))
@@ -146,6 +151,25 @@ def table(d, alpha, xi, beta, q, model, variant, fmt):
     except NoSteadyStateError as exc:
         raise InputError(f"table: {exc}") from None
     click.echo(render_table(rows, fmt, p, variant), nl=False)
+
+
+def _table_theta(ctx, d, alpha, xi, q, model, variant, fmt, theta):
+    """``table --theta``: the unsteady normal solution (:mod:`imm_ns.unsteady_table`)."""
+    from click.core import ParameterSource
+    from .state import as_number
+    from .unsteady_table import render, table_rows
+    given = lambda name: ctx.get_parameter_source(name) != ParameterSource.DEFAULT  # noqa: E731
+    if given("model") and model != "imm":
+        raise InputError(f"--model: --theta (unsteady states) is solved for IMM only, got {model!r}; allowed: imm")
+    for name in ("beta", "variant"):
+        if given(name):
+            raise InputError(f"--{name}: not used with --theta (theta fixes the bath, Eq. 4.12; the derived "
+                             f"equations are used); allowed: omit --{name}")
+    if not given("alpha") or "," in alpha or ":" in alpha:
+        raise InputError(f"--alpha: --theta needs one coefficient of restitution, got {alpha!r}; allowed: one number "
+                         "in [0, 1]")
+    rows = table_rows(xi, d, q, as_number(alpha, "--alpha"), as_number(theta, "--theta"))
+    click.echo(render(rows, fmt), nl=False)
 
 
 @main.command()
