@@ -260,3 +260,34 @@ def exponents(d, q, alpha, theta):
     """k_y = P_y(xi*_s)/lambda_T for each equation (``docs/unsteady.md``, local analysis)."""
     d, q, alpha, theta = _check(d, q, alpha, theta)
     return eq.exponents(eq.make_model(d, q, alpha, theta))
+
+
+def local_exponents(d, q, alpha, theta):
+    r"""Leading power e_y of :math:`|y - y_s| \propto |\xi^*-\xi^*_s|^{e_y}` on the normal solution (generic C != 0).
+
+    e = min(1, k_y, and the powers y inherits through its source): a2' carries :math:`|x|^{k_{a2}-1}` into
+    da2/dtheta, kappa*, mu*, e*_D, and kappa* its own :math:`|x|^{k_\kappa}` into mu*. The slope at
+    xi*_s is finite where e = 1 and infinite where e < 1.
+    """
+    k = exponents(d, q, alpha, theta)
+    ka = k["a2"] - 1
+    e = {"a2": min(1, k["a2"]), "a2_theta": min(1, ka), "eta": min(1, k["eta"])}
+    e["kappa"] = min(1, k["kappa"], ka)
+    e["mu"] = min(1, k["mu"], e["kappa"], ka)
+    e["eD"] = min(1, k["eD"], ka)
+    return e
+
+
+def one_sided_slopes(d, q, alpha, theta, h=1e-8):
+    """(left, right) slope dy/dxi* at xi*_s of each quantity: +-inf where :func:`local_exponents` < 1 (sign from the
+    solution at |x| = h), else the difference quotient at |x| = h (its error is O(h) plus the next power of
+    ``docs/unsteady.md``; near a resonance k(a2) ~ 2 that power is |x|^(k-2) and converges slowly)."""
+    e = local_exponents(d, q, alpha, theta)
+    xs = steady_point(d, q, alpha, theta)
+    pts = xs * np.array([1 - h, 1 + h])
+    r = normal_solution(np.append(pts, xs), d, q, alpha, theta)
+    out = {}
+    for k in NAMES:
+        quot = (r[k][:2] - r[k][2]) / (pts - xs)
+        out[k] = tuple(float(np.copysign(np.inf, v)) if e[k] < 1 else float(v) for v in quot)
+    return out

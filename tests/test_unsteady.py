@@ -1,0 +1,416 @@
+"""The unsteady normal solution (imm_ns.unsteady): references, limits, selection, time evolution, CLI.
+
+Where each expected value comes from is said in each test. References written here from the paper:
+a power series in xi* (q = 0) in mpmath, the closed moment equations for T and <c^4> integrated in
+time with scipy, and (slow) mpmath.odefun through ``imm_ns.unsteady_reference``.
+"""
+import csv
+import io
+import json
+import math
+
+import mpmath as mp
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from scipy.integrate import solve_ivp
+
+from imm_ns import imm, unsteady
+from imm_ns import unsteady_equations as eq
+from imm_ns.cli import main
+from imm_ns.errors import InputError
+
+NAMES = ("a2", "a2_theta", "eta", "kappa", "mu", "eD")
+
+
+def rel_err(got, want, floor=1e-14):
+    return np.max(np.abs(np.asarray(got) - np.asarray(want)) / np.maximum(np.abs(want), floor))
+
+
+# --- reference 1: q = 0 power series (mpmath, 40 digits) ------------------------------------------
+
+def q0_series(ratio, d, alpha, theta, side, N=600):
+    """Normal solution for q = 0 as power series: in xi* about 0 (below xi*_s) or in w = 1/xi* (above).
+
+    For q = 0, Lambda* = xi* - xi*_s is linear and every P_y is linear in xi*, so each equation
+    -(xi - xi_s) xi y' + (P0 + P1 xi) y = S has only the singular points 0, xi_s, infinity. The
+    bounded solution at the far end (the normal one) is the power series there; it converges up to xi_s.
+    Recursions from the coefficient of xi^n (or w^n) of each equation (5.4)-(5.6), (5.10), (4.16), (4.18.1).
+    """
+    with mp.workdps(40):
+        a, d, th = mp.mpf(alpha), mp.mpf(d), mp.mpf(theta)
+        nu02 = (1 + a) * (d + 1 - a) / (d * (d + 2))
+        nu21 = (1 + a) * (5 * d + 4 - a * (d + 8)) / (4 * d * (d + 2))
+        nu40 = (1 + a) * (12 * d + 9 - a * (4 * d + 17) + 3 * a**2 - 3 * a**3) / (8 * d * (d + 2))
+        lam1 = (1 + a) ** 2 * (4 * d - 1 - 6 * a + 3 * a**2) / (8 * d**2)
+        z, c = (1 - a**2) / (2 * d), 2 * (d - 1) / (d * (d + 2))
+        xs = z + 2 * th
+        A0 = d / (d + 2) * lam1 + 2 * z - nu40
+        # P = P0 + P1 xi with Lambda = xi - xs, gamma = theta
+        P = {"a2": (nu40 - 2 * z, 2), "b": (nu40 - 2 * z, 2), "eta": (-xs + nu02 + 2 * th, 1),
+             "kappa": (-2 * xs + nu21 + 3 * th, 1), "mu": (-2 * xs + nu21 + 3 * th, 2), "eD": (-2 * xs + nu40 + 4 * th, 2)}
+        xi = mp.mpf(ratio) * xs
+        Z = [mp.mpf(0)] * N
+        if side == "below":
+            def solve(key, S):          # y_n (xs n + P0) = S_n + (n - 1 - P1) y_{n-1}
+                P0, P1 = P[key]
+                y = []
+                for n in range(N):
+                    y.append((S[n] + ((n - 1 - P1) * y[n - 1] if n else 0)) / (xs * n + P0))
+                return y
+            xd = lambda y: [n * y[n] for n in range(N)]          # series of xi y'  # noqa: E731
+            t = xi
+        else:
+            def solve(key, S):          # with w = 1/xi: y_n (n + P1) = [w S]_n + (xs (n - 1) - P0) y_{n-1}
+                P0, P1 = P[key]
+                wS = [mp.mpf(0)] + S[:-1]
+                y = []
+                for n in range(N):
+                    y.append((wS[n] + ((xs * (n - 1) - P0) * y[n - 1] if n else 0)) / (n + P1))
+                return y
+            xd = lambda y: [-n * y[n] for n in range(N)]         # xi y' = -w dy/dw  # noqa: E731
+            t = 1 / xi
+        one = [mp.mpf(1)] + Z[1:]
+        a2 = solve("a2", [A0 * v for v in one])
+        xa = xd(a2)
+        b = solve("b", [-2 * v for v in xa])                       # -2 xi^{(1+2q)/(1+q)} a2' = -2 xi a2' at q = 0
+        eta = solve("eta", [2 / (d + 2) * v for v in one])
+        ka = solve("kappa", [c * (o + 2 * u - v) for o, u, v in zip(one, a2, xa)])
+        mu = solve("mu", [z * k + c * (u - th * bb - v) for k, u, bb, v in zip(ka, a2, b, xa)])
+        e = solve("eD", [-(2 + d) / (2 * d) * v - th / 2 * bb for v, bb in zip(xa, b)])
+        ev = lambda y: float(mp.polyval(y[::-1], t))  # noqa: E731
+        return {k: ev(y) for k, y in zip(NAMES, (a2, b, eta, ka, mu, e))}
+
+
+@pytest.mark.parametrize("d,alpha,theta", [(3, 0.5, 0.05), (2, 0.8, 0.1), (5, 0.3, 0.03)])
+def test_q0_against_power_series(d, alpha, theta):
+    """All six quantities, both sides, within 1e-10 relative of the 40-digit series (brief: 1e-8)."""
+    below, above = [0.05, 0.3, 0.6, 0.8], [1.25, 2.0, 5.0, 20.0]
+    xs = unsteady.steady_point(d, 0.0, alpha, theta)
+    for ratios, side in ((below, "below"), (above, "above")):
+        r = unsteady.normal_solution(np.array(ratios) * xs, d, 0.0, alpha, theta)
+        assert r["valid"].all()
+        for i, ratio in enumerate(ratios):
+            ref = q0_series(ratio, d, alpha, theta, side)
+            for k in NAMES:
+                assert r[k][i] == pytest.approx(ref[k], rel=1e-10, abs=1e-15), (k, ratio, side)
+
+
+def test_series_reference_is_not_the_solver():
+    """The series (and the solver) differ from a wrong selection: a solution of (4.16) started elsewhere
+    (a2 = 0 at xi* = 0.05 xi*_s) is a different curve, by more than 1e-3 at 0.3 xi*_s."""
+    d, alpha, theta = 3, 0.5, 0.05
+    xs = unsteady.steady_point(d, 0.0, alpha, theta)
+    m = eq.make_model(d, 0.0, alpha, theta)
+
+    def rhs(x, y):
+        return [(m.A0 - (m.nu40 - 2 * m.zeta + 2 * x) * y[0]) / (-(x - xs) * x)]
+    other = solve_ivp(rhs, (0.05 * xs, 0.3 * xs), [0.0], rtol=1e-11, atol=1e-14).y[0, -1]
+    assert abs(other - q0_series(0.3, d, alpha, theta, "below")["a2"]) > 1e-3
+
+
+# --- reference 2: the float check for q != 0 (scipy, the plain equations in ln xi*) ------------------
+
+def plain_rhs(m, th, q, d):
+    """dy/du, u = ln xi*, of (4.16), (4.18.1), (5.4)-(5.6), (5.10) as printed (a23 sign corrected)."""
+    def rhs(u, y):
+        xi = math.exp(u)
+        g = th * xi ** (q / (1 + q))
+        lam = xi - 2 * g - m.zeta
+        W = (1 + q) * lam
+        a2, b, eta, ka, mu, e = y
+        B = m.nu40 - 2 * m.zeta + 2 * xi
+        a2p = (B * a2 - m.A0) / (W * xi)
+        Sb = -2 * (1 + q) * xi ** ((1 + 2 * q) / (1 + q)) * a2p
+        P = [B, B, (1 - q) * lam + m.nu02 + 2 * g, (2 - q) * lam - xi - q * m.zeta + m.nu21 + 3 * g,
+             (2 - q) * lam + m.nu21 + 3 * g, (2 - q) * lam + m.nu40 + 4 * g]
+        S = [m.A0, Sb, 2 / (d + 2), m.c * (1 + 2 * a2 - (1 + q) * xi * a2p),
+             m.zeta * ka + m.c * (a2 - th / (1 + q) * b - xi * a2p),
+             -(2 * (1 + q) + d) / (2 * d) * xi * a2p - th / (2 * (1 + q)) * b]
+        return [(Pi * yi - Si) / W for Pi, yi, Si in zip(P, y, S)]
+    return rhs
+
+
+@pytest.mark.parametrize("d,q,alpha,xi_s0", [(3, 0.5, 0.5, 1.0), (2, 1.0, 0.7, 2.0), (3, 0.25, 0.9, 0.62)])
+def test_q_nonzero_against_radau(d, q, alpha, xi_s0):
+    """Below xi*_s: Radau (rtol 1e-12) from ln xi*_s - 60 started at the xi* -> 0 limits; agreement 1e-8."""
+    th = float(imm.theta_steady(alpha, d, q, xi_s0))
+    m = eq.make_model(d, q, alpha, th)
+    ratios = np.array([0.05, 0.3, 0.7, 0.95])
+    fe = eq.free_end_values(m)
+    sol = solve_ivp(plain_rhs(m, th, q, d), (math.log(m.xi_s) - 60, math.log(0.95 * m.xi_s)), [fe[k] for k in NAMES],
+                    method="Radau", rtol=1e-12, atol=1e-16, t_eval=np.log(ratios * m.xi_s))
+    r = unsteady.normal_solution(ratios * m.xi_s, d, q, alpha, th)
+    for j, k in enumerate(NAMES):
+        assert rel_err(r[k], sol.y[j], 1e-12) < 1e-8, k
+
+
+@pytest.mark.slow
+def test_against_mpmath_odefun():
+    """d = 3, q = 1/2, alpha = 1/2, xi*_s = 1 (Figs. 3-6): both sides within 1e-10 of mpmath.odefun (~40 s)."""
+    from imm_ns.unsteady_reference import reference
+    th = float(imm.theta_steady(0.5, 3, 0.5, 1.0))
+    for pts in ([0.05, 0.9], [1.1, 20.0]):
+        ref, _ = reference(pts, 3, 0.5, 0.5, th, dps=20, U=30)
+        r = unsteady.normal_solution(pts, 3, 0.5, 0.5, th)
+        for j, k in enumerate(NAMES):
+            assert rel_err(r[k], [float(v[j]) for v in ref]) < 1e-10, k
+
+
+# --- limits ------------------------------------------------------------------------------------------
+
+CASES = [(3, 0.5, 0.5, 1.0), (2, 0.5, 0.4, 1.0), (3, 0.0, 0.8, 0.3), (2, 1.0, 0.6, 2.0), (5, 0.5, 0.95, 0.3)]
+
+
+@pytest.mark.parametrize("d,q,alpha,xi_s0", CASES)
+def test_continuity_at_steady_point(d, q, alpha, xi_s0):
+    """At xi*_s(1 -+ 1e-9) every coefficient is within C |x|^e of (3.13), (4.19), (5.14)-(5.17) of imm.py, with the
+    local exponent e = min(1, k_y, inherited k) of docs/unsteady.md; at xi*_s itself exactly those values."""
+    th = float(imm.theta_steady(alpha, d, q, xi_s0))
+    m = eq.make_model(d, q, alpha, th)
+    st = eq.steady_values(m)
+    assert m.xi_s == pytest.approx(xi_s0, rel=1e-14)
+    want = {"a2": imm.kurtosis_steady(alpha, d, xi_s0), "a2_theta": imm.kurtosis_theta_derivative(alpha, d, q, xi_s0),
+            "eta": imm.shear_viscosity(alpha, d, xi_s0), "kappa": imm.thermal_conductivity(alpha, d, q, xi_s0),
+            "mu": imm.heat_flux_density_coefficient(alpha, d, q, xi_s0),
+            "eD": imm.fourth_moment_coefficient(alpha, d, q, xi_s0)}
+    r0 = unsteady.normal_solution([m.xi_s], d, q, alpha, th)
+    ex = unsteady.local_exponents(d, q, alpha, th)
+    for k in NAMES:
+        assert r0[k][0] == pytest.approx(float(want[k]), rel=1e-12)
+        for sgn in (-1, 1):
+            xs = m.xi_s * (1 + sgn * np.array([1e-7, 1e-9]))
+            r = unsteady.normal_solution(xs, d, q, alpha, th)
+            dev = np.abs(r[k] - st[k])
+            assert dev[1] <= 1000 * abs(st[k]) * 1e-9 ** ex[k] + 1e-13, (k, sgn, dev, ex[k])
+            if dev[0] > 1e-11:       # measured local exponent (two decades) matches e within 0.1
+                e_meas = math.log(dev[0] / dev[1]) / math.log(100)
+                assert e_meas == pytest.approx(ex[k], abs=0.1), (k, sgn, e_meas, ex[k])
+
+
+def test_slopes_at_steady_point_paper_parameters():
+    """Figs. 3-6 parameters (d = 3, q = 1/2, alpha = 1/2, xi*_s = 1): k(a2) = 2.0103, k(kappa) = 0.5529 (from the
+    rates (2.17)-(2.19)); the one-sided slope of a2 is Delta of (4.17) on both sides, that of kappa* is -inf on both."""
+    th = float(imm.theta_steady(0.5, 3, 0.5, 1.0))
+    k = unsteady.exponents(3, 0.5, 0.5, th)
+    assert k["a2"] == pytest.approx(2.0102941176, rel=1e-9) and k["kappa"] == pytest.approx(0.5529411765, rel=1e-9)
+    s = unsteady.one_sided_slopes(3, 0.5, 0.5, th)
+    delta = float(imm.kurtosis_xi_derivative(0.5, 3, 0.5, 1.0))
+    assert s["a2"][0] == pytest.approx(delta, rel=1e-6) and s["a2"][1] == pytest.approx(delta, rel=1e-6)
+    assert s["kappa"] == (-math.inf, -math.inf)
+    assert np.isfinite(s["eta"]).all()
+
+
+@pytest.mark.parametrize("q", [0.5, 1.0])
+def test_free_cooling_limit(q):
+    """xi* -> 0 at fixed theta (q > 0): (5.11)-(5.13), Santos's a2 and e*_D = 0; error O(theta xi*^{q/(1+q)})."""
+    d, alpha, th = 3, 0.6, 0.3
+    xs = unsteady.steady_point(d, q, alpha, th)
+    r = unsteady.normal_solution([1e-30 * xs], d, q, alpha, th)
+    tol = 20 * th * (1e-30 * xs) ** (q / (1 + q))
+    assert r["a2"][0] == pytest.approx(float(imm.kurtosis_free_cooling(alpha, d)), rel=tol)
+    assert r["eta"][0] == pytest.approx(float(imm.shear_viscosity_free_cooling(alpha, d, q)), rel=tol)
+    assert r["kappa"][0] == pytest.approx(float(imm.thermal_conductivity_free_cooling(alpha, d)), rel=tol)
+    assert r["mu"][0] == pytest.approx(float(imm.heat_flux_density_coefficient_free_cooling(alpha, d, q)), rel=tol)
+    assert abs(r["eD"][0]) < tol and abs(r["a2_theta"][0]) < tol
+
+
+def test_q0_limit_keeps_theta():
+    """q = 0: gamma* = theta does not vanish as xi* -> 0; (5.5) then gives kappa* -> c(1+2a2)/(nu21 - 2 zeta - theta)
+    (derived in docs/unsteady.md), not (5.12); eta* -> (5.11) at q = 0 (theta cancels)."""
+    d, alpha, th = 3, 0.6, 0.05
+    r = unsteady.normal_solution([1e-12], d, 0.0, alpha, th)
+    a2 = float(imm.kurtosis_free_cooling(alpha, d))
+    z, n21 = float(imm.cooling_rate(alpha, d)), float(imm.nu_2_1(alpha, d))
+    c = 2 * (d - 1) / (d * (d + 2))
+    assert r["kappa"][0] == pytest.approx(c * (1 + 2 * a2) / (n21 - 2 * z - th), rel=1e-9)
+    assert r["eta"][0] == pytest.approx(float(imm.shear_viscosity_free_cooling(alpha, d, 0.0)), rel=1e-9)
+
+
+def test_elastic_limit():
+    """alpha = 1: A0 = 0 so a2 = da2/dtheta = mu* = e*_D = 0 exactly; eta*, kappa* at xi*_s are (5.19);
+    alpha = 1 - 1e-8 is within 1e-6 of alpha = 1 everywhere."""
+    d, q, th = 3, 0.5, 0.4
+    xs = unsteady.steady_point(d, q, 1.0, th)
+    pts = np.array([0.05, 0.5, 1.0, 3.0, 20.0]) * xs
+    r = unsteady.normal_solution(pts, d, q, 1.0, th)
+    for k in ("a2", "a2_theta", "mu", "eD"):
+        assert np.max(np.abs(r[k])) < 1e-15, k
+    assert r["eta"][2] == pytest.approx(float(imm.shear_viscosity_elastic(d, xs)), rel=1e-13)
+    assert r["kappa"][2] == pytest.approx(float(imm.thermal_conductivity_elastic(d, xs)), rel=1e-13)
+    r2 = unsteady.normal_solution(pts, d, q, 1 - 1e-8, th)
+    for k in ("eta", "kappa"):
+        assert rel_err(r2[k], r[k]) < 1e-6, k
+
+
+def test_theta_zero_limit():
+    """theta = 0 (beta = 0): xi*_s = zeta*, values there = imm.py at the threshold; theta = 1e-10 within 1e-7."""
+    d, q, alpha = 2, 0.5, 0.7
+    z = float(imm.cooling_rate(alpha, d))
+    assert unsteady.steady_point(d, q, alpha, 0.0) == z
+    pts = np.array([0.1, 0.5, 1.0, 2.0, 10.0]) * z
+    r = unsteady.normal_solution(pts, d, q, alpha, 0.0)
+    assert r["kappa"][2] == pytest.approx(float(imm.thermal_conductivity(alpha, d, q, z)), rel=1e-13)
+    assert r["eD"][2] == pytest.approx(float(imm.fourth_moment_coefficient(alpha, d, q, z)), rel=1e-13)
+    r2 = unsteady.normal_solution(pts * unsteady.steady_point(d, q, alpha, 1e-10) / z, d, q, alpha, 1e-10)
+    for k in NAMES:
+        assert rel_err(r2[k], r[k], 1e-6) < 1e-7, k
+
+
+# --- where no normal solution exists -------------------------------------------------------------------
+
+def test_q0_large_theta_cooling_side_has_no_kappa():
+    """q = 0, theta > nu21 - 2 zeta (= 0.2775 at d = 3, alpha = 0.5): kappa*, mu* NaN below xi*_s with the reason,
+    valid above; eta*, a2, e*_D valid everywhere."""
+    d, alpha, th = 3, 0.5, 0.5
+    xs = unsteady.steady_point(d, 0.0, alpha, th)
+    r = unsteady.normal_solution(np.array([0.5, 2.0]) * xs, d, 0.0, alpha, th)
+    assert np.isnan(r["kappa"][0]) and np.isnan(r["mu"][0]) and np.isfinite(r["kappa"][1])
+    assert np.isfinite(r["eta"]).all() and np.isfinite(r["eD"]).all() and np.isfinite(r["a2"]).all()
+    assert "q = 0 and theta" in r["reason"][0] and r["reason"][1] == ""
+    assert list(r["valid"]) == [False, True]
+
+
+def test_past_free_cooling_pole():
+    """d = 2, alpha = 0.2 < 1/3 (pole of (5.12)): no kappa* below xi*_s; alpha = 0.4: there is."""
+    th = 0.4
+    for alpha, has in ((0.2, False), (0.4, True)):
+        xs = unsteady.steady_point(2, 0.5, alpha, th)
+        r = unsteady.normal_solution([0.5 * xs], 2, 0.5, alpha, th)
+        assert bool(np.isfinite(r["kappa"][0])) == has
+        if not has:
+            assert "(5.12)" in r["reason"][0]
+
+
+def test_past_pole_of_4_17():
+    """q = 2, alpha = 0.1, theta small: k(a2) < 1 (imm.beyond_pole agrees): kappa*, mu*, e*_D NaN on both sides."""
+    d, q, alpha, th = 2, 2.0, 0.1, 0.01
+    k = unsteady.exponents(d, q, alpha, th)
+    assert k["a2"] < 1
+    xs = unsteady.steady_point(d, q, alpha, th)
+    assert imm.beyond_pole(alpha, d, q, xs)
+    r = unsteady.normal_solution(np.array([0.5, 2.0]) * xs, d, q, alpha, th)
+    assert np.isnan(r["eD"]).all() and np.isfinite(r["a2"]).all() and "(4.17)" in r["reason"][1]
+
+
+# --- the physical arbiter: the closed moment equations in time ------------------------------------------
+
+def moment_trajectory(d, q, alpha, xi_s0, T0, a20, t_end=400.0):
+    """(xi*(t), a2(t)) from the homogeneous moment equations, units m = n = A = 1, T_s = 1 (so nu_s = 1):
+    dT/dt = -2 gamma_b T + xi_b^2 - zeta* T^{1+q} (3.2), with xi_b^2 = xi*_s and gamma_b = gamma*_s (3.8), (3.9.1);
+    dM4/dt = -nu*_{4|0} T^q M4 + lambda*_1 T^q d^2 T^2 - 4 gamma_b M4 + 2 d (d+2) xi_b^2 T  (2.15 + drag and noise
+    moments), M4 = <V^4> = d(d+2) T^2 (1 + a2)."""
+    z, n40, l1 = (float(f(alpha, d)) for f in (imm.cooling_rate, imm.nu_4_0, imm.lambda_1))
+    g = (xi_s0 - z) / 2
+
+    def rhs(t, y):
+        T, M4 = y
+        nu = T**q
+        return [-2 * g * T + xi_s0 - z * T * nu, -n40 * nu * M4 + l1 * nu * d**2 * T**2 - 4 * g * M4
+                + 2 * d * (d + 2) * xi_s0 * T]
+    t = np.concatenate([[0], np.geomspace(1e-4, t_end, 3000)])
+    sol = solve_ivp(rhs, (0, t_end), [T0, d * (d + 2) * T0**2 * (1 + a20)], method="DOP853", rtol=1e-12, atol=1e-14,
+                    t_eval=t)
+    T, M4 = sol.y
+    return xi_s0 * T ** -(1 + q), M4 / (d * (d + 2) * T**2) - 1
+
+
+P3 = (3, 0.5, 0.5, 1.0)
+
+
+def _normal(d, q, alpha, xi_s0, xi):
+    th = float(imm.theta_steady(alpha, d, q, xi_s0))
+    return unsteady.normal_solution(xi, d, q, alpha, th)["a2"]
+
+
+def test_normal_curve_is_a_trajectory():
+    """A trajectory started on a2_N(xi*0) stays on the curve to 1e-9 (independent of the xi*-formulation)."""
+    for T0 in (8.0, 0.2):
+        xi0 = P3[3] * T0 ** -(1 + P3[1])
+        xi, a2 = moment_trajectory(*P3, T0, float(_normal(*P3, [xi0])[0]))
+        keep = np.abs(xi / P3[3] - 1) > 1e-6
+        assert np.max(np.abs(a2[keep] - _normal(*P3, xi[keep]))) < 1e-9
+
+
+def test_trajectories_bracket_the_normal_solution_and_approach_it():
+    """T(0)/T_s in {0.05, 0.2, 5, 20}, a2(0) in {-0.1, 0.3}: (i) the two trajectories from one T(0) bracket a2_N
+    at every later time; (ii) |a2 - a2_N| / |a2_N - a2_s| shrinks toward the steady point (like |x|^(k-1), k = 2.01)."""
+    a2s = float(imm.kurtosis_steady(0.5, 3, 1.0))
+    for T0 in (0.05, 0.2, 5.0, 20.0):
+        (xi, lo), (_, hi) = (moment_trajectory(*P3, T0, a) for a in (-0.1, 0.3))
+        x = xi / P3[3] - 1
+        keep = np.abs(x) > 1e-5
+        an = _normal(*P3, xi[keep])
+        assert np.all(lo[keep] < an) and np.all(an < hi[keep]), T0
+        ratios = []
+        for target in (1e-1, 1e-2, 1e-3):
+            i = np.argmin(np.abs(np.abs(x) - target))
+            aN = float(_normal(*P3, [xi[i]])[0])
+            ratios.append(max(abs(lo[i] - aN), abs(hi[i] - aN)) / abs(aN - a2s))
+        assert ratios[0] > 3 * ratios[1] > 9 * ratios[2], (T0, ratios)
+
+
+def test_hotter_and_colder_starts_follow_it_ever_more_closely():
+    """Deviation from a2_N at xi* = 0.5 xi*_s for T(0)/T_s = 2, 5, 20 (a2(0) = 0.3) and at xi* = 2 xi*_s for
+    T(0)/T_s = 0.5, 0.2, 0.05 (a2(0) = -0.1) decreases, each step by more than 3x."""
+    for T0s, xi1, a20 in (((2.0, 5.0, 20.0), 0.5, 0.3), ((0.5, 0.2, 0.05), 2.0, -0.1)):
+        devs = []
+        for T0 in T0s:
+            xi, a2 = moment_trajectory(*P3, T0, a20)
+            a_at = np.interp(np.log(xi1), np.log(xi) if xi[0] < xi[-1] else np.log(xi[::-1]),
+                             a2 if xi[0] < xi[-1] else a2[::-1])
+            devs.append(abs(a_at - float(_normal(*P3, [xi1])[0])))
+        assert devs[0] > 3 * devs[1] > 9 * devs[2], (T0s, devs)
+
+
+# --- API and CLI -------------------------------------------------------------------------------------------
+
+def test_bad_input():
+    for args, needle in (((0.0, 3, 0.5, 0.5, 0.3), "xi"), (([1.0], 1, 0.5, 0.5, 0.3), "d"),
+                         (([1.0], 3, -1, 0.5, 0.3), "q"), (([1.0], 3, 0.5, 1.5, 0.3), "alpha"),
+                         (([1.0], 3, 0.5, 0.5, -1), "theta"), (([1.0], 3, 0.5, 1.0, 0.0), "theta")):
+        with pytest.raises(InputError, match=needle) as exc:
+            unsteady.normal_solution(*args)
+        assert "allowed" in str(exc.value)
+
+
+def run(*args):
+    return CliRunner().invoke(main, ["table", *args])
+
+
+def test_cli_csv_columns_and_values():
+    r = run("--model", "imm", "--d", "3", "--alpha", "0.5", "--q", "0.5", "--theta", "0.4375", "--xi", "0.5,xi_s,2",
+            "--format", "csv")
+    assert r.exit_code == 0, r.output
+    rows = list(csv.reader(io.StringIO(r.stdout)))
+    assert rows[0][:13] == "model,d,q,theta,xi,xi_s,alpha,a2,a2_theta,eta,kappa,mu,eD".split(",")
+    assert float(rows[2][7]) == pytest.approx(float(imm.kurtosis_steady(0.5, 3, 1.0)), rel=1e-12)   # xi_s row
+    want = unsteady.normal_solution([0.5], 3, 0.5, 0.5, 0.4375)
+    assert float(rows[1][11]) == want["mu"][0]
+
+
+def test_cli_nan_null_and_one_warning():
+    args = ("--d", "3", "--alpha", "0.5", "--q", "0", "--theta", "0.5", "--xi", "0.2:2:4")
+    r = run(*args, "--format", "csv")
+    assert r.exit_code == 0
+    rows = list(csv.DictReader(io.StringIO(r.stdout)))
+    assert rows[0]["kappa"] == "NaN" and rows[-1]["kappa"] != "NaN"
+    warn = [ln for ln in r.stderr.splitlines() if "warning" in ln]
+    assert len(warn) == 1 and "q = 0 and theta" in warn[0]
+    j = json.loads(run(*args, "--format", "json").stdout)
+    assert j["rows"][0]["kappa"] is None and j["rows"][-1]["kappa"] is not None
+
+
+@pytest.mark.parametrize("args,needle", [(("--model", "ihs"), "allowed: imm"), (("--model", "both"), "allowed: imm"),
+                                         (("--xi", "0,1"), "--xi"), (("--xi", "1:0.5:3"), "--xi"),
+                                         (("--beta", "0.5"), "--beta")])
+def test_cli_errors(args, needle):
+    r = run("--d", "3", "--alpha", "0.5", "--theta", "0.3", *args)
+    assert r.exit_code == 2
+    err = r.stderr.strip()
+    assert err.startswith("imm-ns: error: ") and "\n" not in err and needle in err, err
+
+
+def test_cli_without_theta_unchanged():
+    r = run("--d", "2", "--format", "csv")
+    assert r.exit_code == 0 and r.stdout.startswith("model,d,q,beta,xi,alpha,a2,Delta")
