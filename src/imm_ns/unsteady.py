@@ -291,3 +291,39 @@ def one_sided_slopes(d, q, alpha, theta, h=1e-8):
         quot = (r[k][:2] - r[k][2]) / (pts - xs)
         out[k] = tuple(float(np.copysign(np.inf, v)) if e[k] < 1 else float(v) for v in quot)
     return out
+
+
+REFERENCE_CASE = (3, 0.5, 0.5, 1.0)          # d, q, alpha, xi*_s of Figs. 3-6
+REFERENCE_POINTS = ((0.05, 0.5, 0.9), (1.1, 2.0, 20.0))
+
+
+def accuracy_points(tolerances=(1e-4, 1e-6, 1e-8, 1e-10, 1e-12), reference=None, repeats=5):
+    """(tolerance, error, seconds) rows: the solver against the mpmath.odefun reference
+    (:mod:`imm_ns.unsteady_reference`, 20 digits) at :data:`REFERENCE_CASE`, both sides.
+
+    ``error`` is the largest relative error of the six quantities at :data:`REFERENCE_POINTS` (x xi*_s);
+    ``seconds`` the best of ``repeats`` solver calls. ``reference`` may pass precomputed reference values
+    (list of 6-tuples, points in order); computing them takes about a minute.
+    """
+    from . import imm
+    d, q, alpha, xi_s = REFERENCE_CASE
+    theta = float(imm.theta_steady(alpha, d, q, xi_s))
+    xs = steady_point(d, q, alpha, theta)
+    pts = [[r * xs for r in side] for side in REFERENCE_POINTS]
+    if reference is None:
+        from .unsteady_reference import reference as ref_fn
+        reference = [tuple(float(v) for v in row) for side in pts for row in ref_fn(side, d, q, alpha, theta, dps=20,
+                                                                                     U=30)[0]]
+    ref = np.array(reference)
+    flat = np.concatenate(pts)
+    rows = []
+    for tol in tolerances:
+        best = math.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            r = normal_solution(flat, d, q, alpha, theta, tol=tol)
+            best = min(best, time.perf_counter() - t0)
+        got = np.array([r[k] for k in NAMES]).T
+        err = float(np.max(np.abs(got - ref) / np.abs(ref)))
+        rows.append((tol, err, best))
+    return rows
