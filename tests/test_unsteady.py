@@ -181,6 +181,9 @@ def test_continuity_at_steady_point(d, q, alpha, xi_s0):
         for sgn in (-1, 1):
             xs = m.xi_s * (1 + sgn * np.array([1e-7, 1e-9]))
             r = unsteady.normal_solution(xs, d, q, alpha, th)
+            if sgn > 0 and q >= 1 and k in ("eta", "kappa", "mu"):     # no unique normal solution above xi*_s
+                assert np.all(np.isnan(r[k])), (k, r[k])
+                continue
             dev = np.abs(r[k] - st[k])
             assert dev[1] <= 1000 * abs(st[k]) * 1e-9 ** ex[k] + 1e-13, (k, sgn, dev, ex[k])
             if dev[0] > 1e-11:       # measured local exponent (two decades) matches e within 0.1
@@ -414,3 +417,59 @@ def test_cli_errors(args, needle):
 def test_cli_without_theta_unchanged():
     r = run("--d", "2", "--format", "csv")
     assert r.exit_code == 0 and r.stdout.startswith("model,d,q,beta,xi,alpha,a2,Delta")
+
+
+def _eta_from_cold_start(d, q, alpha, theta, xi0_ratio, eta0, at_ratio=2.0):
+    """eta* along the trajectory of the homogeneous evolution from xi* = xi0_ratio xi*_s (a cold start,
+    T -> 0) with initial eta* = eta0: dy/d ln xi* = (S - P y)/(-(1+q) Lambda*), the time form of (5.4)."""
+    m = eq.make_model(d, q, alpha, theta)
+
+    def rhs(u, y):
+        xp1 = math.exp(u) / m.xi_s
+        s = eq.state(m, np.array([xp1 - 1]), np.array([xp1]), np.array([math.log(xp1)]))
+        return (eq.source_eta(m, s) - eq.rate_eta(m, s) * y) / (-(1 + q) * s["Lam"])
+    sol = solve_ivp(rhs, (math.log(xi0_ratio * m.xi_s), math.log(at_ratio * m.xi_s)), [eta0], method="LSODA",
+                    rtol=1e-10, atol=1e-12)
+    return float(sol.y[0, -1])
+
+
+def test_heating_side_selection_fails_for_q_at_least_one():
+    """Above xi*_s, trajectories from ever colder starts with eta*(0) = 0 and 1 close in on one curve
+    for q = 1/2 (the spread at 2 xi*_s shrinks by orders of magnitude), but not for q = 3/2 (it stays
+    O(1)): there the normal solution of (5.4) is not unique, and the solver says so (NaN + reason)."""
+    d, alpha, theta = 3, 0.5, 0.5
+    spread = {q: [abs(_eta_from_cold_start(d, q, alpha, theta, r, 1.0) - _eta_from_cold_start(d, q, alpha, theta, r, 0.0))
+                  for r in (1e2, 1e4, 1e6)] for q in (0.5, 1.5)}
+    # q = 1/2: the homogeneous solutions grow as xi*^{(1-q)/(1+q)} = xi*^{1/3}: x 1/4.6 per two decades
+    assert spread[0.5][1] < spread[0.5][0] / 3 and spread[0.5][2] < spread[0.5][1] / 3, spread
+    assert spread[1.5][2] > 0.5 * spread[1.5][0] > 0.05, spread
+    xs = unsteady.steady_point(d, 1.5, alpha, theta)
+    out = unsteady.normal_solution([0.5 * xs, 2 * xs], d, 1.5, alpha, theta)
+    assert np.isfinite(out["eta"][0]) and np.isnan(out["eta"][1]) and np.isnan(out["kappa"][1])
+    assert np.isfinite(out["a2"][1]) and np.isfinite(out["eD"][1])
+    assert "eta: q = 1.5 >= 1" in out["reason"][1] and out["reason"][0] == "" and not out["valid"][1]
+    ok = unsteady.normal_solution([2 * unsteady.steady_point(d, 0.5, alpha, theta)], d, 0.5, alpha, theta)
+    assert np.isfinite(ok["eta"][0]) and np.isfinite(ok["kappa"][0])
+
+
+def test_against_the_independent_rederivation():
+    """tests/data/unsteady_reference_values.csv was produced by an independent re-derivation (a helper with no
+    access to this code or its docs; docs/unsteady_independent.md; tests/data/unsteady_reference_independent.py,
+    mpmath at 45 digits, agreeing with a 60-digit run to 1e-45) at 5 parameter sets x 9 xi*/xi*_s in [0.05, 20].
+    Same values to 1e-10 relative and the same NaN pattern (where no unique normal solution exists)."""
+    from pathlib import Path
+    rows = list(csv.DictReader(open(Path(__file__).parent / "data" / "unsteady_reference_values.csv")))
+    groups = {}
+    for r in rows:
+        groups.setdefault((int(r["d"]), float(r["q"]), float(r["alpha"]), float(r["theta"])), []).append(r)
+    assert len(rows) == 45 and len(groups) == 5
+    for (d, q, alpha, theta), rs in groups.items():
+        xi = np.array([float(r["xi"]) for r in rs])
+        out = unsteady.normal_solution(xi, d, q, alpha, theta)
+        assert out["xi_s"] == pytest.approx(float(rs[0]["xi_s"]), rel=1e-14)
+        for k in NAMES:
+            want = np.array([float(r[k]) for r in rs])
+            got = np.asarray(out[k], float)
+            assert np.array_equal(np.isnan(want), np.isnan(got)), (d, q, alpha, theta, k, want, got)
+            ok = ~np.isnan(want)
+            assert np.all(np.abs(got[ok] - want[ok]) <= 1e-10 * np.abs(want[ok]) + 1e-15), (d, q, alpha, theta, k)

@@ -74,6 +74,14 @@ def validity(m):
     if far["mu"] <= 0:
         bad(("cooling",), ("mu",), f"past the pole of (5.13): P_mu(xi* -> 0) = {far['mu']:.4g} <= 0 (no unique normal "
             "solution of (5.6) below xi*_s)")
+    hot = eq.far_heating_rates(m)
+    if hot["kappa"] <= 0:         # eta* and kappa* share the limit 1 - q; mu* inherits kappa* through its source
+        bad(("heating",), ("eta", "kappa", "mu"), f"q = {m.q:g} >= 1: P/xi* -> 1 - q = {hot['kappa']:.4g} <= 0 as "
+            "T -> 0, so above xi*_s the solutions of (5.4)-(5.5) stay a bounded family and trajectories from ever "
+            "colder states keep their initial stress and heat flux (no unique normal solution)")
+    if hot["eD"] <= 0:
+        bad(("heating",), ("mu", "eD"), f"q = {m.q:g} >= 2: P/xi* -> 2 - q = {hot['eD']:.4g} <= 0 as T -> 0 (no "
+            "unique normal solution of (5.6), (5.10) above xi*_s)")
     return out
 
 

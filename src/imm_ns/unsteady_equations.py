@@ -195,6 +195,15 @@ def far_cooling_rates(m):
             "eD": (2 - m.q) * lam0 + m.nu40 + 4 * g0}
 
 
+def far_heating_rates(m):
+    r"""Limits :math:`P_y/\xi^*` as :math:`\xi^*\to\infty` (T -> 0 at fixed theta): 2 (a2, b), 1 - q (eta*, kappa*),
+    2 - q (mu*, e*_D), since :math:`\Lambda^*/\xi^*\to 1` and :math:`\gamma^*/\xi^*\to 0`. A homogeneous solution
+    then grows as :math:`\xi^{*\,\tilde P_y/(1+q)}`: y's normal solution is selected there iff the limit is > 0
+    (at 0 the homogeneous solutions tend to constants, below 0 to zero: a family of bounded solutions, none
+    of which the trajectories from ever colder states single out)."""
+    return {"a2": 2.0, "a2_theta": 2.0, "eta": 1 - m.q, "kappa": 1 - m.q, "mu": 2 - m.q, "eD": 2 - m.q}
+
+
 def free_end_values(m):
     r"""The normal solution at :math:`\xi^*\to 0` (S_y/P_y there): (5.11)-(5.13) and e*_D = 0 for q > 0."""
     r = far_cooling_rates(m)
