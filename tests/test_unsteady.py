@@ -447,7 +447,7 @@ def test_heating_side_selection_fails_for_q_at_least_one():
     out = unsteady.normal_solution([0.5 * xs, 2 * xs], d, 1.5, alpha, theta)
     assert np.isfinite(out["eta"][0]) and np.isnan(out["eta"][1]) and np.isnan(out["kappa"][1])
     assert np.isfinite(out["a2"][1]) and np.isfinite(out["eD"][1])
-    assert "eta: q = 1.5 >= 1" in out["reason"][1] and out["reason"][0] == "" and not out["valid"][1]
+    assert "eta, kappa, mu: q = 1.5 >= 1" in out["reason"][1] and out["reason"][0] == "" and not out["valid"][1]
     ok = unsteady.normal_solution([2 * unsteady.steady_point(d, 0.5, alpha, theta)], d, 0.5, alpha, theta)
     assert np.isfinite(ok["eta"][0]) and np.isfinite(ok["kappa"][0])
 

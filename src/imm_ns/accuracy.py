@@ -66,7 +66,7 @@ def dsmc_study(quick):
     return runs
 
 
-def numerics_study():
+def numerics_study(quick=False):
     """Deterministic methods: error vs tolerance and time against a 50-digit reference."""
     import mpmath as mp
     from scipy.integrate import solve_ivp
@@ -124,6 +124,11 @@ def numerics_study():
         for _ in range(50):
             r = brentq(f, 0.0, 1.0, xtol=xtol)
         rows.append(("pole of (5.12), d = 2", "brentq", xtol, abs(r - 1 / 3), (time.perf_counter() - t0) / 50))
+    # 4. the unsteady normal solution against mpmath.odefun (20 digits; about a minute, so not in --quick)
+    if not quick:
+        from .unsteady import accuracy_points
+        rows += [("unsteady IMM (4.16), (5.4)-(5.10), 12 xi*", "Chebyshev collocation", tol, err, sec)
+                 for tol, err, sec in accuracy_points()]
     return rows
 
 
@@ -357,7 +362,7 @@ def ihs_resolution(fits, cache=None):
 
 def run_study(out="figures", quick=False):
     runs = dsmc_study(quick)
-    num = numerics_study()
+    num = numerics_study(quick)
     par = parallel_study(quick)
     fits = fit(runs)
     write_outputs(out, runs, num, par, fits)

@@ -250,12 +250,20 @@ def normal_solution(xi, d, q, alpha, theta, *, tol=1e-12):
             else:
                 invalid[k][sel] = True
                 for i in np.flatnonzero(sel):
-                    reasons[i].append(f"{k}: {val[side][k]}")
+                    reasons[i].append((k, val[side][k]))
     shape = xi_arr.shape
     valid = ~np.any([invalid[k] for k in NAMES], axis=0)
     return {**{k: out[k].reshape(shape) for k in NAMES}, "xi_s": m.xi_s, "valid": valid.reshape(shape),
-            "reason": ["; ".join(r) for r in reasons], "invalid": {k: v.reshape(shape) for k, v in invalid.items()},
+            "reason": [_join(r) for r in reasons], "invalid": {k: v.reshape(shape) for k, v in invalid.items()},
             "exponents": eq.exponents(m)}
+
+
+def _join(pairs):
+    """'eta, kappa: <why>; mu: <why>' from (quantity, reason) pairs (quantities that share a reason together)."""
+    by_reason = {}
+    for k, why in pairs:
+        by_reason.setdefault(why, []).append(k)
+    return "; ".join(f"{', '.join(ks)}: {why}" for why, ks in by_reason.items())
 
 
 def steady_point(d, q, alpha, theta):
