@@ -380,7 +380,15 @@ class Simulation:
         self.st = arrays["st"].copy()
 
     # --- dynamics ---------------------------------------------------------
-    def _chunk(self):
+    def _chunk(self, attempts=None):
+        """One chunk: about two collisions per particle, then one sample at a random instant after the
+        last attempt (an extra exponential gap: it lowers the attempt rate by a factor k/(k+1), 1e-5 for
+        k = N attempts per chunk).
+
+        IMM ``attempts``: that many attempts instead, for transients whose collision rate, nu ~ T^q, must
+        follow a changing temperature; the sample is then taken at the last attempt (no extra gap, so
+        the Poisson process of attempts is continued exactly; measuring right after a collision of two
+        of the N particles biases the moments by O(1/N))."""
         p, rng, n, d = self.p, self.rng, self.p.particles, self.p.d
         T = self.Ts[-1] if self.Ts else 1.0
         thermo = self.gamma > 0 or self.xi2 > 0
@@ -398,7 +406,7 @@ class Simulation:
             return self._measure(sync=False)
         if p.model == "imm":
             rate = n * collision_frequency("imm", d, p.q, T) / 2
-            k = n
+            k = n if attempts is None else int(attempts)
         else:
             self.gmax = max(5.0 * math.sqrt(2.0 * T), self.gmax if self.exceed else 0.0)
             h = math.gamma(d / 2) / (2 * math.sqrt(math.pi) * math.gamma((d + 1) / 2))
@@ -413,7 +421,7 @@ class Simulation:
             self.p_acc = max(0.05, coll / k)
             if exc:
                 self.gmax = max(self.gmax, 1.1 * gseen)
-        dt = self.k.exponentials(self.st, 1)[0] / rate                 # a random instant between attempts
+        dt = self.k.exponentials(self.st, 1)[0] / rate if attempts is None else 0.0   # a random instant after
         self.t = t + dt
         self.F *= math.exp(-self.gamma * dt)
         return self._measure(sync=thermo)

@@ -1,0 +1,54 @@
+"""DSMC transients of the homogeneous driven gas from a Maxwellian at T0 != T_s: the time evolution
+that the unsteady normal solution (:mod:`imm_ns.unsteady`) is to describe.
+
+The bath is the steady one of :class:`~imm_ns.dsmc.simulate.Simulation` (T_s = 1); only the initial
+velocities are scaled by sqrt(T0). The collision rate n nu(T)/2, nu = T^q, is held for one chunk, so
+chunks are kept short: at most ``fraction`` of the usual two collisions per particle, and at most a
+duration ``eps`` T/|dT/dt| (dT/dt of the exact temperature equation (3.2)), so that T changes by
+less than a fraction eps within a chunk. Each chunk records t, T and a2 as the steady runs do
+(conditional moments at a random instant). IMM only: its moment
+equations (:mod:`imm_ns.unsteady_moments`) are exact, so each replica must follow them up to
+fluctuations and the O(1/N) bias; R replicas (seeds seed + r) give means with error bars.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .simulate import SimParams, Simulation
+
+
+def transient_run(d, q, alpha, xi_s, T0, particles=10_000, seed=0, t_end=20.0, fraction=0.05, eps=0.005,
+                  beta=0.5):
+    """(t, T, a2) per sample, the first at t = 0, of one run from a Maxwellian at T0 until t_end
+    (units T_s = 1, 1/nu_s)."""
+    sim = Simulation(SimParams("imm", d, alpha, xi_s, beta, q, particles=particles, seed=seed))
+    sim.s[:, :d] *= math.sqrt(T0)
+    times = [0.0]
+    sim._measure(sync=sim.gamma > 0 or sim.xi2 > 0)          # the state at t = 0
+    n = particles
+    while sim.t < t_end:
+        T = sim.Ts[-1]
+        rate = n * T**q / 2
+        dTdt = abs(sim.xi2 - 2 * sim.gamma * T - sim.zeta_theory * T ** (1 + q))
+        k = max(1, min(int(fraction * n), int(rate * eps * T / dTdt) if dTdt > 0 else n))
+        sim._chunk(k)
+        times.append(sim.t)
+    return np.array(times), np.array(sim.Ts), np.array(sim.a2s)
+
+
+def transient_replicas(d, q, alpha, xi_s, T0, replicas=20, particles=10_000, seed=0, times=None, t_end=20.0):
+    """R runs resampled at common ``times`` (default 60 log-spaced from 1e-3 t_end): dict of arrays
+    (R, len(times)) T, a2 and their replica means with standard errors. Resampling interpolates each
+    run linearly between its own samples (they are dense: T moves by < 0.5 % between two)."""
+    times = np.geomspace(1e-3 * t_end, t_end, 60) if times is None else np.asarray(times, float)
+    runs = [transient_run(d, q, alpha, xi_s, T0, particles, seed + r, t_end) for r in range(replicas)]
+    T = np.array([np.interp(times, t, Tr) for t, Tr, _ in runs])
+    a2 = np.array([np.interp(times, t, ar) for t, _, ar in runs])
+    t = np.broadcast_to(times, T.shape)
+    n = math.sqrt(replicas)
+    Tm = T.mean(axis=0)
+    return {"t": t, "T_runs": T, "a2_runs": a2, "T": Tm, "T_err": T.std(axis=0, ddof=1) / n,
+            "a2": a2.mean(axis=0), "a2_err": a2.std(axis=0, ddof=1) / n, "xi": xi_s * Tm ** -(1 + q),
+            "replicas": replicas, "particles": particles}

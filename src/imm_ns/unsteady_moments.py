@@ -1,0 +1,52 @@
+r"""The closed homogeneous moment equations of driven IMM in time: the physical arbiter of the
+unsteady normal solution (:mod:`imm_ns.unsteady`).
+
+Units m = n = A = 1 and the bath chosen so that T_s = 1 (then nu_s = 1, xi_b^2 = xi*_s and
+gamma_b = gamma*_s = (xi*_s - zeta*)/2, Eqs. (3.8), (3.9.1)):
+
+.. math::
+    \frac{dT}{dt} = -2\gamma_b T + \xi_b^2 - \zeta^* T^{1+q} \quad (3.2),\qquad
+    \frac{dM_4}{dt} = -\nu^*_{4|0}T^q M_4 + \lambda^*_1 T^q d^2T^2 - 4\gamma_b M_4 + 2d(d+2)\xi_b^2 T
+
+(the collisional moment (2.15) plus the drag's and the noise's), with :math:`M_4 = \langle V^4\rangle =
+d(d+2)T^2(1+a_2)`. Along a trajectory :math:`\xi^* = \xi^*_s T^{-(1+q)}` and :math:`\theta = \theta_s`
+(Eq. 4.12) are those of the unsteady equations: every solution of (4.16) is one of these curves.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import imm
+
+
+def moment_trajectory(d, q, alpha, xi_s, T0, a20, t_end=400.0, num=3000):
+    """(t, xi*(t), a2(t)) of the exact moment equations from T(0) = T0 (units of T_s), a2(0) = a20.
+
+    Parameters
+    ----------
+    d : int
+    q : float
+        Collision-frequency exponent (Eq. 2.4).
+    alpha : float
+        Coefficient of restitution.
+    xi_s : float
+        The steady reduced noise strength xi*_s the bath is set for (beta > 0 thermostat).
+    T0, a20 : float
+        Initial temperature (T_s = 1) and fourth cumulant.
+    t_end : float
+        Final time, units of 1/nu_s.
+    """
+    from scipy.integrate import solve_ivp
+    z, n40, l1 = (float(f(alpha, d)) for f in (imm.cooling_rate, imm.nu_4_0, imm.lambda_1))
+    g = (xi_s - z) / 2
+
+    def rhs(t, y):
+        T, M4 = y
+        nu = T**q
+        return [-2 * g * T + xi_s - z * T * nu,
+                -n40 * nu * M4 + l1 * nu * d**2 * T**2 - 4 * g * M4 + 2 * d * (d + 2) * xi_s * T]
+    t = np.concatenate([[0], np.geomspace(1e-4, t_end, num)])
+    sol = solve_ivp(rhs, (0, t_end), [T0, d * (d + 2) * T0**2 * (1 + a20)], method="DOP853", rtol=1e-12,
+                    atol=1e-14, t_eval=t)
+    T, M4 = sol.y
+    return sol.t, xi_s * T ** -(1 + q), M4 / (d * (d + 2) * T**2) - 1
