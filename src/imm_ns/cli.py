@@ -41,8 +41,9 @@ class _Group(click.Group):
         except click.UsageError as exc:
             cmd = f"imm-ns {exc.ctx.info_name} --help" if exc.ctx and exc.ctx.parent else "imm-ns --help"
             _fail(f"{exc.format_message()} (see {cmd} for the allowed options)")
-        except OSError as exc:
-            _fail(f"cannot write {exc.filename or ''}: {exc.strerror or exc}")
+        except OSError as exc:        # outputs fail as OutputError (naming the file); this is anything else
+            names = " -> ".join(str(f) for f in (exc.filename, exc.filename2) if f is not None)
+            _fail(f"{names or 'imm-ns'}: {exc.strerror or exc}")
         except click.exceptions.Abort:
             _fail("aborted")
         except click.exceptions.Exit as exc:
@@ -79,7 +80,7 @@ def _scenes(names, config):
 def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
     """Compute figure NAMES (fig1 ... fig6, or all): write OUT/NAME.csv, then draw OUT/NAME.png from it."""
     from .evaluate import evaluate
-    from .records import atomic_write, format_csv, parse_csv
+    from .records import format_csv, parse_csv, write_all
     scenes = _scenes(names, config)
     outputs = [s.output for s in scenes]
     dup = sorted({o for o in outputs if outputs.count(o) > 1})
@@ -98,12 +99,12 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
             from .draw import png_bytes
             png = png_bytes(scene, parse_csv(text)[0])        # drawn from the CSV's own numbers
         products.append((scene, text, png))
+    files = [(out / f"{scene.output}.{ext}", data) for scene, text, png in products
+             for ext, data in (("csv", text), ("png", png)) if data is not None]
+    write_all(files)              # all written, or (disk full, permissions) none
     for scene, text, png in products:
-        csv_path = out / f"{scene.output}.csv"
-        atomic_write(csv_path, text)
-        msg = f"wrote {csv_path}"
+        msg = f"wrote {out / (scene.output + '.csv')}"
         if png is not None:
-            atomic_write(out / f"{scene.output}.png", png)
             msg += f", {out / (scene.output + '.png')}"
         if scene.simulated and no_sim:
             msg += " (DSMC series skipped: --no-sim)"

@@ -6,6 +6,7 @@ values (poles) are drawn as gaps, not as vertical lines.
 from __future__ import annotations
 
 import io
+import warnings
 
 import numpy as np
 from matplotlib import rc_context
@@ -102,14 +103,29 @@ def render(scene, columns):
 
 
 def png_bytes(scene, columns):
-    """The PNG of ``scene`` drawn from ``columns``; a label matplotlib cannot typeset is an InputError."""
-    try:
-        fig = render(scene, columns)
-        buf = io.BytesIO()
-        with rc_context(RC):
-            fig.savefig(buf, format="png")
-    except ValueError as exc:
-        msg = " ".join(str(exc).split())
-        raise InputError(f"{scene.source}: cannot draw the figure (check labels and styles): {msg}") from None
-    return buf.getvalue()
+    """The PNG of ``scene`` drawn from ``columns``; a label matplotlib cannot typeset is an InputError.
 
+    matplotlib's warnings while drawing are held back: shown if the figure is drawn, dropped if it is
+    not (the error is then the one line). A figure too small for its panels and labels (constrained
+    layout collapsing, which can also make matplotlib spin for minutes) is an error, not a warning.
+    """
+    where = f"{scene.source}: cannot draw the figure"
+    with warnings.catch_warnings(record=True) as held:
+        warnings.filterwarnings("error", message="constrained_layout not applied", category=UserWarning)
+        try:
+            fig = render(scene, columns)
+            buf = io.BytesIO()
+            with rc_context(RC):
+                fig.savefig(buf, format="png")
+        except UserWarning:
+            w, h = scene.figsize or (3.4 * len(scene.panels), 2.9)
+            raise InputError(f"{where}: the figure ({w:g} x {h:g} in) is too small for its {len(scene.panels)} "
+                             "panel(s) and their labels; allowed: a larger figsize or shorter labels") from None
+        except ValueError as exc:
+            msg = " ".join(str(exc).split())
+            raise InputError(f"{where} (check labels and styles): {msg}") from None
+        except RecursionError:          # mathtext parses nested groups recursively
+            raise InputError(f"{where}: a label nests too deeply for mathtext; allowed: fewer nested braces") from None
+    for w in held:
+        warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return buf.getvalue()

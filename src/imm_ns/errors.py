@@ -7,3 +7,11 @@ class InputError(ValueError):
 
 class NoSteadyStateError(InputError):
     """The requested noise strength is below the threshold: gamma*_s < 0."""
+
+
+class OutputError(InputError):
+    """An output file could not be written (disk full, no permission, a folder in the way).
+
+    The message names the file the user asked for, never a temporary file; the command line
+    reports it like bad input (one line, exit status 2).
+    """

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .errors import InputError
+from .errors import InputError, OutputError
 
 RTOL = 1e-9
 ATOL = 1e-13
@@ -32,20 +32,68 @@ def _umask():
 def atomic_write(path, data):
     """Write ``data`` (str or bytes) to ``path`` via a temporary file and a rename.
 
-    The file gets the usual permissions (0666 less the umask), not mkstemp's 0600.
+    The file gets the usual permissions (0666 less the umask), not mkstemp's 0600. A failure is an
+    :class:`~imm_ns.errors.OutputError` naming ``path`` (never the temporary file).
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    write_all([(path, data)])
+
+
+def _failed(path, exc):
+    return OutputError(f"{path}: cannot write ({exc.strerror or exc})")
+
+
+def write_all(items):
+    """Write every ``(path, data)`` of ``items``, all or nothing as far as the file system allows.
+
+    Each is first written in full to a temporary file next to its target; only when all are written
+    are they renamed into place, so a full disk, a missing permission or a folder in the way leaves
+    no output (and no folder this call created). Errors are :class:`~imm_ns.errors.OutputError`
+    naming the target.
+    """
+    items = [(Path(p), d) for p, d in items]
+    staged, made = [], []
     try:
-        with os.fdopen(fd, "wb" if isinstance(data, bytes) else "w",
-                       **({} if isinstance(data, bytes) else {"encoding": "utf-8", "newline": ""})) as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
+        for path, data in items:
+            if path.is_dir():
+                raise OutputError(f"{path}: cannot write: a folder of that name is in the way; allowed: a file path")
+            missing = [d for d in (path.parent, *path.parent.parents) if not d.exists()][::-1]
+            for folder in missing:
+                try:
+                    folder.mkdir()
+                except FileExistsError:
+                    continue
+                except OSError as exc:
+                    raise OutputError(f"{path}: cannot write (cannot create folder {folder}: "
+                                      f"{exc.strerror or exc})") from None
+                made.append(folder)
+            try:
+                fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            except OSError as exc:
+                raise _failed(path, exc) from None
+            staged.append((tmp, path))
+            try:
+                with os.fdopen(fd, "wb" if isinstance(data, bytes) else "w",
+                               **({} if isinstance(data, bytes) else {"encoding": "utf-8", "newline": ""})) as fh:
+                    fh.write(data)
+                os.chmod(tmp, 0o666 & ~_umask())
+            except OSError as exc:
+                raise _failed(path, exc) from None
+        for k, (tmp, path) in enumerate(staged):
+            try:
+                os.replace(tmp, path)
+            except OSError as exc:
+                raise _failed(path, exc) from None
+            staged[k] = (None, path)
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        for tmp, _ in staged:
+            if tmp is not None and os.path.exists(tmp):
+                os.unlink(tmp)
+        if all(tmp is not None for tmp, _ in staged):        # nothing renamed: remove the folders made
+            for folder in reversed(made):
+                try:
+                    folder.rmdir()
+                except OSError:
+                    pass
         raise
 
 

@@ -7,7 +7,10 @@ See the README ("Config format") for the keys.
 """
 from __future__ import annotations
 
+import codecs
+import math
 import re
+import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,6 +18,7 @@ import numpy as np
 import yaml
 
 from .errors import InputError
+from .evaluate import SIM_FIELDS
 from .state import alpha_grid, as_number, check_model, check_params
 from .transport import ONLY, QUANTITIES
 from .variants import ERRATA, parse_variant, variant_name
@@ -22,6 +26,41 @@ from .variants import ERRATA, parse_variant, variant_name
 STYLE_KEYS = {"color": str, "linestyle": str, "linewidth": float, "marker": str, "markersize": float, "zorder": float}
 TOP_KEYS = {"figure", "description", "params", "alpha", "panels", "series", "simulated", "axes", "output", "figsize"}
 PARAM_KEYS = {"q", "beta", "xi"}
+
+# Size limits of a config (README, "Config format"): each keeps a hostile or mistaken config to seconds
+# and a few hundred MB (measured figures in tests/test_limits.py and the hardening report).
+MAX_CONFIG_BYTES = 256 * 1024     # the file, read with a bounded read (shipped configs: about 1 kB)
+MAX_DEPTH = 32                    # nesting of YAML mappings and lists (shipped configs: 4)
+MAX_NODES = 100_000               # YAML nodes, an alias counted again at each use
+MAX_POINTS = 100_000              # alpha.num
+MAX_VALUES = 2_000_000            # numbers in the CSV: rows x columns (about 40 MB of CSV)
+MAX_PANELS = 8
+MAX_SERIES = 32
+MAX_SIMULATED = 8                 # DSMC series, each with at most MAX_SIM_POINTS alpha values
+MAX_SIM_POINTS = 201
+MAX_PARTICLES = 10_000_000
+MAX_SEED = 2**63 - 1
+MAX_LABEL = 200                   # characters of a label (panel, series, axis)
+MAX_DESCRIPTION = 1000
+MAX_MATH_NESTING = 10             # {...} and \left...\right nested in a label (mathtext recurses on them)
+FIGSIZE_PER_PANEL = 2.0           # inches of width per panel, at least
+FIGSIZE_HEIGHT = (1.5, 30.0)      # inches
+FIGSIZE_WIDTH_MAX = 30.0
+YLIM_MAX = 1e100                  # |low|, |high| of ylim
+XLIM_RANGE = (-1.0, 2.0)          # alpha axis
+MIN_SPAN = 1e-9                   # high - low, relative to max(|low|, |high|)
+
+_SHOW = reprlib.Repr()
+_SHOW.maxstring = _SHOW.maxother = 60
+_SHOW.maxlist = _SHOW.maxdict = 4
+_SHOW.maxlevel = 2
+
+
+def _show(value):
+    """A short repr of ``value`` for a message: long strings, big lists and huge integers abridged."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f"an integer of about {int(value.bit_length() * math.log10(2)) + 1} digits"
+    return _SHOW.repr(value)
 
 
 @dataclass(frozen=True)
@@ -100,36 +139,92 @@ class Scene:
 def _mapping(value, where, allowed):
     if not isinstance(value, dict):
         raise InputError(f"{where}: expected a mapping with keys {', '.join(sorted(allowed))}, got {type(value).__name__}")
-    unknown = sorted(set(value) - set(allowed))
+    unknown = sorted((k for k in value if k not in allowed), key=str)
     if unknown:
-        raise InputError(f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(sorted(allowed))}")
+        raise InputError(f"{where}: unknown key {_show(unknown[0])}; allowed: {', '.join(sorted(allowed))}")
     return value
 
 
-def _list(value, where, *, nonempty=True):
+def _list(value, where, *, nonempty=True, most=None):
     if not isinstance(value, list) or (nonempty and not value):
-        raise InputError(f"{where}: expected a non-empty list, got {value!r}")
+        raise InputError(f"{where}: expected a non-empty list, got {_show(value)}")
+    if most is not None and len(value) > most:
+        raise InputError(f"{where}: {len(value)} entries; allowed: at most {most}")
     return value
 
 
-def _str(value, where):
+def _str(value, where, *, most=None):
     if not isinstance(value, str):
-        raise InputError(f"{where}: expected a string, got {value!r}")
+        raise InputError(f"{where}: expected a string, got {_show(value)}")
+    if most is not None and len(value) > most:
+        raise InputError(f"{where}: {len(value)} characters; allowed: at most {most}")
     return value
 
 
-def _pair(value, where, *, ordered=True, position=False):
+def _label(value, where):
+    """A label for matplotlib: a string of at most MAX_LABEL characters with shallow math nesting."""
+    value = _str(value, where, most=MAX_LABEL)
+    depth = deepest = 0
+    for token in re.findall(r"\\left|\\right|(?<!\\)[{}]", value):
+        depth += 1 if token in ("{", "\\left") else -1
+        deepest = max(deepest, depth)
+    if deepest > MAX_MATH_NESTING:
+        raise InputError(f"{where}: braces or \\left...\\right nested {deepest} deep; allowed: at most {MAX_MATH_NESTING}")
+    return value
+
+
+def _check_numbers(data, where):
+    """Refuse integers too large for a float (YAML reads 1 followed by 400 zeros exactly) and
+    structures nested deeper than MAX_DEPTH; each object is visited once (shared ones too)."""
+    seen = set()
+    stack = [(data, "", 0)]
+    while stack:
+        value, path, depth = stack.pop()
+        if isinstance(value, int) and not isinstance(value, bool):
+            try:
+                float(value)
+            except OverflowError:
+                raise InputError(f"{where}: {path.lstrip('.') or 'value'}: {_show(value)} is too large for a number; "
+                                 "allowed: numbers of magnitude below 1.8e308") from None
+        elif isinstance(value, (dict, list)):
+            if id(value) in seen:
+                continue
+            seen.add(id(value))
+            if depth >= MAX_DEPTH:
+                raise InputError(f"{where}: {path.lstrip('.') or 'config'}: nested deeper than {MAX_DEPTH} levels; "
+                                 f"allowed: at most {MAX_DEPTH}")
+            items = list(value.items() if isinstance(value, dict) else enumerate(value))
+            for k, v in reversed(items):                 # popped in document order
+                stack.append((v, f"{path}.{k}" if isinstance(value, dict) else f"{path}[{k}]", depth + 1))
+
+
+def _pair(value, where, *, kind):
+    """[low, high] checked for ``kind``: 'ylim', 'xlim', 'figsize' (needs panels) or 'position'."""
     if not isinstance(value, list) or len(value) != 2:
-        raise InputError(f"{where}: expected a list of two numbers [low, high], got {value!r}")
+        raise InputError(f"{where}: expected a list of two numbers [low, high], got {_show(value)}")
     lo, hi = (as_number(v, where) for v in value)
-    if position:
+    if kind == "position":
         if not (-1 <= lo <= 2 and -1 <= hi <= 2):
-            raise InputError(f"{where}: expected [x, y] in axes fractions within [-1, 2], got {value!r}")
-    elif not ordered:
-        if not (0 < lo <= 30 and 0 < hi <= 30):
-            raise InputError(f"{where}: expected two numbers in (0, 30], got {value!r}")
-    elif not lo < hi:
-        raise InputError(f"{where}: expected low < high, got {value!r}")
+            raise InputError(f"{where}: expected [x, y] in axes fractions within [-1, 2], got {_show(value)}")
+        return (lo, hi)
+    if kind[0] == "figsize":
+        wmin = FIGSIZE_PER_PANEL * kind[1]
+        hmin, hmax = FIGSIZE_HEIGHT
+        if not (wmin <= lo <= FIGSIZE_WIDTH_MAX and hmin <= hi <= hmax):
+            raise InputError(f"{where}: [width, height] = [{lo:g}, {hi:g}] inches; allowed: width in "
+                             f"[{wmin:g}, {FIGSIZE_WIDTH_MAX:g}] ({FIGSIZE_PER_PANEL:g} per panel, {kind[1]} "
+                             f"panel{'s' * (kind[1] != 1)}), height in [{hmin:g}, {hmax:g}]")
+        return (lo, hi)
+    if kind == "xlim":
+        a, b = XLIM_RANGE
+        if not (a <= lo < hi <= b and hi - lo >= MIN_SPAN):
+            raise InputError(f"{where}: [low, high] = [{lo}, {hi}]; allowed: {a:g} <= low < high <= {b:g}, "
+                             f"high - low >= {MIN_SPAN:g}")
+        return (lo, hi)
+    if not (-YLIM_MAX <= lo < hi <= YLIM_MAX and hi - lo >= MIN_SPAN * max(abs(lo), abs(hi))
+            and hi - lo >= 1 / YLIM_MAX):
+        raise InputError(f"{where}: [low, high] = [{lo}, {hi}]; allowed: -{YLIM_MAX:g} <= low < high <= "
+                         f"{YLIM_MAX:g}, high - low at least {MIN_SPAN:g} x max(|low|, |high|) and {1 / YLIM_MAX:g}")
     return (lo, hi)
 
 
@@ -145,17 +240,17 @@ def _style(value, where):
         if k in out and not 0 <= out[k] <= 50:
             raise InputError(f"{where}.{k}: expected a number in [0, 50], got {out[k]}")
     if "linestyle" in out and out["linestyle"] not in LINESTYLES:
-        raise InputError(f"{where}.linestyle: unknown line style {out['linestyle']!r}; allowed: {', '.join(LINESTYLES[:8])}")
+        raise InputError(f"{where}.linestyle: unknown line style {_show(out['linestyle'])}; allowed: {', '.join(LINESTYLES[:8])}")
     if "color" in out:
         from matplotlib.colors import is_color_like
         if not is_color_like(out["color"]):
-            raise InputError(f"{where}.color: not a matplotlib color: {out['color']!r} (e.g. k, C0, #1f77b4, tab:red)")
+            raise InputError(f"{where}.color: not a matplotlib color: {_show(out['color'])} (e.g. k, C0, #1f77b4, tab:red)")
     if "marker" in out:
         from matplotlib.markers import MarkerStyle
         try:
             MarkerStyle(out["marker"])
         except ValueError:
-            raise InputError(f"{where}.marker: not a matplotlib marker: {out['marker']!r} (e.g. o, s, ^)") from None
+            raise InputError(f"{where}.marker: not a matplotlib marker: {_show(out['marker'])} (e.g. o, s, ^)") from None
     return out
 
 
@@ -173,15 +268,15 @@ def _series(raw, where):
     for key in ("model", "quantity"):
         if key not in raw:
             raise InputError(f"{where}: missing key {key!r}")
-    model = check_model(raw["model"], f"{where}.model")
+    model = check_model(_str(raw["model"], f"{where}.model"), f"{where}.model")
     quantity = raw["quantity"]
     if quantity not in QUANTITIES:
-        raise InputError(f"{where}.quantity: unknown quantity {quantity!r}; allowed: {', '.join(QUANTITIES)}")
+        raise InputError(f"{where}.quantity: unknown quantity {_show(quantity)}; allowed: {', '.join(QUANTITIES)}")
     if ONLY.get(quantity, model) != model:
         raise InputError(f"{where}.quantity: {quantity!r} exists for model {ONLY[quantity]} only")
     column = raw.get("column")
     if column is not None and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", _str(column, f"{where}.column")):
-        raise InputError(f"{where}.column: expected letters, digits and underscores, got {column!r}")
+        raise InputError(f"{where}.column: expected letters, digits and underscores, got {_show(column)}")
     variant = parse_variant(raw.get("variant", "derived"), f"{where}.variant")
     foreign = sorted(e for e in variant if ERRATA[e][0] != model)
     if foreign and raw.get("variant") != "printed":
@@ -190,7 +285,7 @@ def _series(raw, where):
     variant = frozenset(e for e in variant if ERRATA[e][0] == model)
     return Series(
         model=model, quantity=quantity, variant=variant,
-        label=_str(raw.get("label", ""), f"{where}.label"),
+        label=_label(raw.get("label", ""), f"{where}.label"),
         style=_style(raw.get("style"), f"{where}.style"),
         params={k: raw[k] for k in PARAM_KEYS if k in raw}, column=column)
 
@@ -199,7 +294,7 @@ def _simulated(raw, where):
     raw = _mapping(raw, where, {"model", "alpha", "accuracy", "particles", "seed", "label", "style"})
     if "model" not in raw or "alpha" not in raw:
         raise InputError(f"{where}: missing key {'model' if 'model' not in raw else 'alpha'!r}")
-    alphas = tuple(as_number(a, f"{where}.alpha") for a in _list(raw["alpha"], f"{where}.alpha"))
+    alphas = tuple(as_number(a, f"{where}.alpha") for a in _list(raw["alpha"], f"{where}.alpha", most=MAX_SIM_POINTS))
     if any(not 0 <= a <= 1 for a in alphas):
         raise InputError(f"{where}.alpha: alpha must lie in [0, 1], got {list(alphas)}")
     acc = raw.get("accuracy")
@@ -208,65 +303,72 @@ def _simulated(raw, where):
     n = raw.get("particles")
     if n is not None:
         n = as_number(n, f"{where}.particles")
-        if n != int(n) or n < 2:
-            raise InputError(f"{where}.particles: expected an integer >= 2, got {n}")
+        if n != int(n) or not 2 <= n <= MAX_PARTICLES:
+            raise InputError(f"{where}.particles: expected an integer in [2, {MAX_PARTICLES}], got {n:g}")
         n = int(n)
     seed = as_number(raw.get("seed", 0), f"{where}.seed")
-    if seed != int(seed) or seed < 0:
-        raise InputError(f"{where}.seed: expected an integer >= 0, got {seed}")
-    return Simulated(model=check_model(raw["model"], f"{where}.model"), alpha=alphas, accuracy=acc,
-                     particles=n, seed=int(seed), label=_str(raw.get("label", ""), f"{where}.label"),
+    if seed != int(seed) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"{where}.seed: expected an integer in [0, 2**63 - 1], got {seed:g}")
+    return Simulated(model=check_model(_str(raw["model"], f"{where}.model"), f"{where}.model"), alpha=alphas, accuracy=acc,
+                     particles=n, seed=int(seed), label=_label(raw.get("label", ""), f"{where}.label"),
                      style=_style(raw.get("style"), f"{where}.style"))
 
 
 def parse_scene(data, source="<config>"):
     """Build a :class:`Scene` from the mapping ``data`` (a loaded YAML document)."""
     w = str(source)
+    _check_numbers(data, w)
     data = _mapping(data, w, TOP_KEYS)
     for key in ("figure", "params", "alpha", "panels", "series"):
         if key not in data:
             raise InputError(f"{w}: missing key {key!r}; required: figure, params, alpha, panels, series")
     name = _str(data["figure"], f"{w}: figure")
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
-        raise InputError(f"{w}: figure: expected letters, digits, '_', '.', '-', got {name!r}")
+        raise InputError(f"{w}: figure: expected letters, digits, '_', '.', '-', got {_show(name)}")
     params = _params(data["params"], f"{w}: params", required=True)
     grid = _mapping(data["alpha"], f"{w}: alpha", {"start", "stop", "num"})
     missing = sorted({"start", "stop", "num"} - set(grid))
     if missing:
         raise InputError(f"{w}: alpha: missing key {missing[0]!r}; required: start, stop, num")
-    alpha = alpha_grid(grid["start"], grid["stop"], grid["num"], where=f"{w}: alpha")
+    alpha = alpha_grid(grid["start"], grid["stop"], grid["num"], where=f"{w}: alpha", max_points=MAX_POINTS)
 
     panels = []
-    for i, raw in enumerate(_list(data["panels"], f"{w}: panels")):
+    for i, raw in enumerate(_list(data["panels"], f"{w}: panels", most=MAX_PANELS)):
         where = f"{w}: panels[{i}]"
         raw = _mapping(raw, where, {"d", "label", "ylim", "label_at"})
         if "d" not in raw:
             raise InputError(f"{where}: missing key 'd'")
         d = check_params(raw["d"], 0.5, 0.5, 1.0, where=where).d
-        panels.append(Panel(d=d, label=_str(raw.get("label", ""), f"{where}.label"),
-                            ylim=_pair(raw["ylim"], f"{where}.ylim") if "ylim" in raw else None,
-                            label_at=_pair(raw["label_at"], f"{where}.label_at", position=True)
+        panels.append(Panel(d=d, label=_label(raw.get("label", ""), f"{where}.label"),
+                            ylim=_pair(raw["ylim"], f"{where}.ylim", kind="ylim") if "ylim" in raw else None,
+                            label_at=_pair(raw["label_at"], f"{where}.label_at", kind="position")
                             if "label_at" in raw else (0.05, 0.06)))
-    series = tuple(_series(raw, f"{w}: series[{j}]") for j, raw in enumerate(_list(data["series"], f"{w}: series")))
+    series = tuple(_series(raw, f"{w}: series[{j}]") for j, raw in enumerate(_list(data["series"], f"{w}: series",
+                                                                               most=MAX_SERIES)))
     simulated = tuple(_simulated(raw, f"{w}: simulated[{k}]")
-                      for k, raw in enumerate(_list(data.get("simulated") or [], f"{w}: simulated", nonempty=False)))
+                      for k, raw in enumerate(_list(data.get("simulated") or [], f"{w}: simulated", nonempty=False,
+                                                  most=MAX_SIMULATED)))
     axes = _mapping(data.get("axes") or {}, f"{w}: axes", {"xlabel", "ylabel", "xlim"})
-    figsize = _pair(data["figsize"], f"{w}: figsize", ordered=False) if "figsize" in data else None
+    figsize = _pair(data["figsize"], f"{w}: figsize", kind=("figsize", len(panels))) if "figsize" in data else None
     output = _str(data.get("output", name), f"{w}: output")
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", output):
-        raise InputError(f"{w}: output: expected a file stem (letters, digits, '_', '.', '-'), got {output!r}")
+        raise InputError(f"{w}: output: expected a file stem (letters, digits, '_', '.', '-'), got {_show(output)}")
 
     scene = Scene(name=name, source=w, alpha=alpha, params=params, panels=tuple(panels), series=series,
-                  simulated=simulated, xlabel=_str(axes.get("xlabel", r"$\alpha$"), f"{w}: axes.xlabel"),
-                  ylabel=_str(axes.get("ylabel", ""), f"{w}: axes.ylabel"),
-                  xlim=_pair(axes["xlim"], f"{w}: axes.xlim") if "xlim" in axes else (0.0, 1.0),
+                  simulated=simulated, xlabel=_label(axes.get("xlabel", r"$\alpha$"), f"{w}: axes.xlabel"),
+                  ylabel=_label(axes.get("ylabel", ""), f"{w}: axes.ylabel"),
+                  xlim=_pair(axes["xlim"], f"{w}: axes.xlim", kind="xlim") if "xlim" in axes else (0.0, 1.0),
                   figsize=figsize, output=output,
-                  description=_str(data.get("description", ""), f"{w}: description"))
+                  description=_str(data.get("description", ""), f"{w}: description", most=MAX_DESCRIPTION))
     for k, sim in enumerate(simulated):
         for a in sim.alpha:
             if not np.any(np.abs(alpha - a) <= 1e-9):
                 raise InputError(f"{w}: simulated[{k}].alpha: {a:g} is not on the alpha grid "
                                  f"(start {alpha[0]:g}, stop {alpha[-1]:g}, num {len(alpha)})")
+    n_values = len(alpha) * (1 + len(scene.columns()) + len(SIM_FIELDS) * len(scene.sim_columns()))
+    if n_values > MAX_VALUES:
+        raise InputError(f"{w}: the CSV would hold {n_values} numbers (alpha.num {len(alpha)} x "
+                         f"{n_values // len(alpha)} columns); allowed: at most {MAX_VALUES} (fewer points or series)")
     # validate every (series, panel) parameter set and the column names now, before any work
     seen = {}
     for col, i, j in scene.columns():
@@ -277,43 +379,98 @@ def parse_scene(data, source="<config>"):
     return scene
 
 
-def _repeated_key(node):
-    """The first repeated mapping key in a composed YAML node tree (PyYAML keeps the last silently)."""
-    if isinstance(node, yaml.MappingNode):
-        seen = set()
-        for key, value in node.value:
-            if isinstance(key, yaml.ScalarNode):
-                if key.value in seen:
-                    return key
-                seen.add(key.value)
-            found = _repeated_key(value)
-            if found is not None:
-                return found
-    elif isinstance(node, yaml.SequenceNode):
-        for item in node.value:
-            found = _repeated_key(item)
-            if found is not None:
-                return found
-    return None
+def _read_text(path):
+    """The config's text: at most MAX_CONFIG_BYTES read (a bounded read: /dev/zero is refused at once), UTF-8."""
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_CONFIG_BYTES + 1)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read config ({exc.strerror or exc})") from None
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise InputError(f"{path}: config larger than {MAX_CONFIG_BYTES // 1024} KiB; allowed: a YAML file of at most "
+                         f"{MAX_CONFIG_BYTES} bytes")
+    if raw.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+        raise InputError(f"{path}: config is UTF-16 or UTF-32 (byte-order mark {raw[:2].hex(' ')}); "
+                         "allowed: UTF-8 text (save the file as UTF-8)")
+    if raw.startswith(codecs.BOM_UTF8):
+        raw = raw[len(codecs.BOM_UTF8):]
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise InputError(f"{path}: not UTF-8 text: byte 0x{raw[exc.start]:02x} at line {line}, column {column} "
+                         "(Latin-1 or another encoding?); allowed: UTF-8 text (save the file as UTF-8)") from None
+
+
+def _check_events(text, path):
+    """One pass over the YAML events, before anything is built: nesting depth, size with every alias
+    expanded, aliases to a node that contains them, and repeated mapping keys (PyYAML keeps the last
+    silently). Linear in the text; stops at the first problem, so a hostile file costs little."""
+    stack = []                      # per open collection: [is_mapping, keys seen, next is a key, size, anchor]
+    sizes = {}                      # anchor -> expanded size of its finished node
+    total = 0
+
+    def done(size, key=None):       # a node of ``size`` nodes finished inside stack[-1]
+        nonlocal total
+        if not stack:
+            total += size
+            return
+        top = stack[-1]
+        top[3] += size
+        if top[0]:
+            if top[2] and key is not None:
+                if key.value in top[1]:
+                    raise InputError(f"{path}: key {_show(key.value)} appears twice (line {key.start_mark.line + 1}); "
+                                     "keep one")
+                top[1].add(key.value)
+            top[2] = not top[2]
+
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            if len(stack) >= MAX_DEPTH:
+                raise InputError(f"{path}: YAML nested deeper than {MAX_DEPTH} levels (line {event.start_mark.line + 1}); "
+                                 f"allowed: at most {MAX_DEPTH}")
+            stack.append([isinstance(event, yaml.MappingStartEvent), set(), True, 1, event.anchor])
+        elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            _, _, _, size, anchor = stack.pop()
+            if anchor is not None:
+                sizes[anchor] = size
+            done(size)
+        elif isinstance(event, yaml.ScalarEvent):
+            if event.anchor is not None:
+                sizes[event.anchor] = 1
+            done(1, key=event)
+        elif isinstance(event, yaml.AliasEvent):
+            if event.anchor not in sizes:
+                what = "the node that contains it" if any(f[4] == event.anchor for f in stack) else "no earlier node"
+                raise InputError(f"{path}: alias *{_show(event.anchor)[1:-1]} (line {event.start_mark.line + 1}) refers to "
+                                 f"{what}; allowed: aliases of earlier, complete nodes")
+            done(sizes[event.anchor])
+        else:
+            continue
+        if total + sum(f[3] for f in stack) > MAX_NODES:
+            raise InputError(f"{path}: the config expands to more than {MAX_NODES} YAML nodes (line "
+                             f"{event.start_mark.line + 1}; aliases count again at each use); allowed: at most {MAX_NODES}")
 
 
 def load_scene(path, label=None):
     """Read and parse one YAML config file; ``label`` names it in messages and records."""
     path = Path(path)
+    text = _read_text(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read config ({exc.strerror})") from None
-    try:
-        dup = _repeated_key(yaml.compose(text, Loader=yaml.SafeLoader))   # nodes only, nothing constructed
+        _check_events(text, path)                          # events only, nothing constructed
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
         raise InputError(f"{path}: not valid YAML{at}: {problem}") from None
-    if dup is not None:
-        raise InputError(f"{path}: key {dup.value!r} appears twice (line {dup.start_mark.line + 1}); keep one")
+    except ValueError as exc:     # Python refuses int() of more than 4300 digits (sys.get_int_max_str_digits)
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"{path}: not a usable YAML number: {' '.join(str(exc).split(';')[0].split())}; "
+                         "allowed: numbers of magnitude below 1.8e308") from None
     return parse_scene(data, source=label or str(path))
 
 
