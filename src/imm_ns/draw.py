@@ -119,8 +119,10 @@ def png_bytes(scene, columns):
                 fig.savefig(buf, format="png")
         except UserWarning:
             w, h = scene.figsize or (3.4 * len(scene.panels), 2.9)
+            n = len(scene.series) + len(scene.simulated)
             raise InputError(f"{where}: the figure ({w:g} x {h:g} in) is too small for its {len(scene.panels)} "
-                             "panel(s) and their labels; allowed: a larger figsize or shorter labels") from None
+                             f"panel(s), labels and legend ({n} entries); allowed: a larger figsize, shorter "
+                             "labels or fewer series") from None
         except ValueError as exc:
             msg = " ".join(str(exc).split())
             raise InputError(f"{where} (check labels and styles): {msg}") from None

@@ -39,6 +39,7 @@ MAX_SERIES = 32
 MAX_SIMULATED = 8                 # DSMC series, each with at most MAX_SIM_POINTS alpha values
 MAX_SIM_POINTS = 201
 MAX_PARTICLES = 10_000_000
+MAX_PARTICLE_NUMBERS = 100_000_000  # N (d + 1) floats of one DSMC state: 800 MB
 MAX_SEED = 2**63 - 1
 MAX_LABEL = 200                   # characters of a label (panel, series, axis)
 MAX_DESCRIPTION = 1000
@@ -361,6 +362,11 @@ def parse_scene(data, source="<config>"):
                   figsize=figsize, output=output,
                   description=_str(data.get("description", ""), f"{w}: description", most=MAX_DESCRIPTION))
     for k, sim in enumerate(simulated):
+        n = sim.particles or 100_000
+        d = max(p.d for p in panels)
+        if n * (d + 1) > MAX_PARTICLE_NUMBERS:
+            raise InputError(f"{w}: simulated[{k}].particles: {n} particles in d = {d} are {n * (d + 1):.3g} numbers "
+                             f"of DSMC state; allowed: particles x (d + 1) <= {MAX_PARTICLE_NUMBERS:.0e}")
         for a in sim.alpha:
             if not np.any(np.abs(alpha - a) <= 1e-9):
                 raise InputError(f"{w}: simulated[{k}].alpha: {a:g} is not on the alpha grid "
