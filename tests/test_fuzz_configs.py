@@ -76,3 +76,125 @@ def test_fuzzed_yaml_text(tmp_path_factory, text):
     cfg.write_text(text)
     out = tmp / "out"
     _check(CliRunner().invoke(main, ["plot", "--config", str(cfg), "--out", str(out)]), out)
+
+
+# -- hostile configs (issue 10): encodings, nesting, huge integers, aliases, sizes, figure ranges, labels --
+# Each case runs ``imm-ns plot`` in a forked child limited to 1 GiB more address space and 20 s
+# (tests/isolate.py): it must end with exit 0 and its files, or exit 2 with exactly one stderr line
+# ``imm-ns: error: ...`` and no output folder; never a traceback, a hang or an out-of-memory.
+
+import isolate  # noqa: E402
+
+TEXT = find_config("fig3").read_text().replace("num: 201", "num: 5")
+NUMBERS = ["q: 0.5", "beta: 0.5", "xi: 1.0", "start: 0.0", "stop: 1.0", "num: 5", "d: 2", "d: 3"]
+LIMIT = 256 * 1024                 # the config size limit (scene.MAX_CONFIG_BYTES)
+
+
+def _laughs(fanout, levels):
+    lines = ["lol0: &lol0 [ha]"]
+    lines += [f"lol{i}: &lol{i} [" + ", ".join([f"*lol{i - 1}"] * fanout) + "]" for i in range(1, levels + 1)]
+    return "\n".join(lines) + "\n"
+
+
+@st.composite
+def hostile_change(draw, text):
+    kind = draw(st.sampled_from(["nesting", "integer", "aliases", "size", "count", "figure", "label", "unicode"]))
+    if kind == "nesting":
+        n = draw(st.one_of(st.integers(1, 40), st.integers(1, 3000)))
+        opener = draw(st.sampled_from(["[", "{a: ", "- "]))
+        closed = draw(st.booleans())
+        if opener == "- ":                            # block sequences, one per indentation level
+            value = "\n" + "".join(" " * (2 * i) + "- \n" for i in range(min(n, 400)))
+        else:
+            value = opener * n + (("]" if opener == "[" else "}") * n if closed else "")
+        target = draw(st.sampled_from(["extra: ", "figure: fig3", "description: "]))
+        return text + f"extra: {value}\n" if target == "extra: " else text.replace(target, target.split(":")[0] + ": " + value, 1)
+    if kind == "integer":
+        key = draw(st.sampled_from(NUMBERS))
+        digits = draw(st.sampled_from([17, 308, 309, 310, 400, 4300, 4301, 6000]))
+        sign = draw(st.sampled_from(["", "-", "+"]))
+        number = draw(st.sampled_from([f"{sign}1{'0' * digits}", f"{sign}9.9e{digits}", f"{sign}0x{'f' * (digits // 4)}"]))
+        return text.replace(key, f"{key.split(':')[0]}: {number}", 1)
+    if kind == "aliases":
+        fanout, levels = draw(st.integers(1, 10)), draw(st.integers(1, 12))
+        use = draw(st.sampled_from(["", "description", "figure", "label"]))
+        text = text.replace("figure: fig3", _laughs(fanout, levels) + "figure: fig3")
+        if use == "description":
+            text = text.replace('description: "', f'description: *lol{levels} #"', 1)
+        elif use == "figure":
+            text = text.replace("figure: fig3", f"figure: *lol{levels}", 1)
+        elif use == "label":
+            text = text.replace('label: "(a) $d=2$"', f"label: *lol{levels}", 1)
+        return text
+    if kind == "size":
+        what = draw(st.sampled_from(["pad", "num"]))
+        if what == "num":
+            num = draw(st.sampled_from([1, 2, 99_999, 100_000, 100_001, 10**7, 10**9, 10**18, "1e9", "1.0e+300"]))
+            return text.replace("num: 5", f"num: {num}", 1)
+        size = draw(st.sampled_from([LIMIT - 200, LIMIT, LIMIT + 1, 4 * LIMIT]))
+        line = "#" + "x" * 98 + "\n"
+        return text + line * max(0, (size - len(text.encode())) // len(line))
+    if kind == "count":
+        panels, series = draw(st.sampled_from([1, 8, 9, 50])), draw(st.sampled_from([1, 32, 33, 200]))
+        body = "panels:\n" + "".join(f"  - {{d: {2 + i % 5}}}\n" for i in range(panels))
+        body += "series:\n" + "".join(f"  - {{model: imm, quantity: eta_ratio, column: c{j}}}\n" for j in range(series))
+        body += "figsize: [30, 30]\n"
+        start, end = text.index("panels:"), text.index("axes:")
+        return text[:start] + body + text[end:]
+    if kind == "figure":
+        extreme = st.one_of(st.sampled_from([0, -0.0, 1e-300, 1e-100, 1e-9, 0.5, 1, 1.5, 2, 4, 30, 31, 1e100, 1e300,
+                                             -1e300, "1e308", "-1e308", "nan", "inf"]),
+                            st.floats(allow_nan=False, width=32))
+        lo, hi = draw(extreme), draw(extreme)
+        where = draw(st.sampled_from(["figsize", "ylim", "xlim"]))
+        pair = f"[{lo}, {hi}]"
+        if where == "figsize":
+            return text + f"figsize: {pair}\n"
+        if where == "ylim":
+            return text.replace("{d: 2,", f"{{d: 2, ylim: {pair},", 1)
+        return text.replace("axes: {", f"axes: {{xlim: {pair}, ", 1)
+    if kind == "label":
+        n = draw(st.integers(0, 60))
+        inner = draw(st.sampled_from(["{", "\\left(", "\\sqrt{", "x^{", "\\frac{1}{"]))
+        close = "\\right)" if inner == "\\left(" else "}"
+        label = "$" + inner * n + "x" + close * n + "$"
+        key = draw(st.sampled_from(['label: "(a) $d=2$"', 'label: "IMM, Eq. (5.14)"']))
+        return text.replace(key, "label: " + yaml.safe_dump(label, width=10**6).strip().removesuffix("...").strip(), 1)
+    chars = draw(st.text(st.characters(min_codepoint=0x80, max_codepoint=0x10FFFF, blacklist_categories=["Cs"]),
+                         min_size=1, max_size=8))
+    return text.replace('description: "', 'description: "' + chars.replace("\\", "").replace('"', ""), 1)
+
+
+@st.composite
+def hostile_config(draw):
+    text = TEXT
+    for _ in range(draw(st.integers(1, 2))):
+        text = draw(hostile_change(text))
+    codec = draw(st.sampled_from(["utf-8"] * 6 + ["utf-8-sig", "latin-1", "cp1252", "utf-16", "utf-16-le",
+                                                  "utf-16-be", "utf-32", "shift_jis", "bytes"]))
+    if codec == "bytes":
+        raw = text.encode()
+        at = draw(st.integers(0, len(raw)))
+        return raw[:at] + draw(st.binary(min_size=1, max_size=64)) + raw[at:]
+    return text.encode(codec, errors="replace")
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                                  HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(raw=hostile_config())
+def test_hostile_config(tmp_path_factory, raw):
+    tmp = tmp_path_factory.mktemp("hostile")
+    cfg = tmp / "c.yaml"
+    cfg.write_bytes(raw)
+    out = tmp / "out"
+    r = isolate.run_cli(["plot", "--config", str(cfg), "--out", str(out), "--no-sim"])
+    assert not r.timed_out, r
+    assert r.exception is None, r
+    assert "Traceback" not in r.stdout + r.stderr, r
+    if r.exit_code == 0:
+        assert sorted(p.name for p in out.iterdir()) == ["fig3.csv", "fig3.png"], r
+    else:
+        assert r.exit_code == 2, r
+        err = r.stderr.splitlines()
+        assert len(err) == 1 and err[0].startswith("imm-ns: error: "), r
+        assert not out.exists(), r
