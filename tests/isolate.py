@@ -10,6 +10,7 @@ import os
 import resource
 import select
 import signal
+import sys
 import time
 import traceback
 
@@ -38,6 +39,9 @@ def _mapped_bytes():
 def run_cli(args, timeout=TIMEOUT, memory=MEMORY):
     """``imm-ns ARGS`` in a forked child limited to ``memory`` more bytes of address space and
     ``timeout`` seconds; returns an :class:`Outcome`."""
+    if not sys.platform.startswith("linux"):
+        import pytest
+        pytest.skip("the isolated runner needs Linux (fork, RLIMIT_AS, /proc)")
     read_fd, write_fd = os.pipe()
     limit = _mapped_bytes() + memory
     start = time.monotonic()
