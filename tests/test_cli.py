@@ -175,7 +175,7 @@ def test_check_command(tmp_path, monkeypatch):
 @pytest.mark.parametrize("old,new,needle", [
     (r'ylabel: "[^"]*"', 'ylabel: "$\\\\frac{$"', "cannot draw the figure"),
     ("color: k, linestyle: \"-\"", "color: notacolour, linestyle: \"-\"", "not a matplotlib color"),
-    ("num: 201", "num: 1e9", "at most 10000000 points"),
+    ("num: 201", "num: 1e9", "at most 100000 points"),
 ])
 def test_plot_bad_style_writes_nothing(tmp_path, old, new, needle):
     import re

@@ -15,3 +15,11 @@ class SweepInterrupted(Exception):
 
 class MissingResultError(InputError):
     """A DSMC result that was to be read (never simulated) is neither shipped nor cached."""
+
+
+class OutputError(InputError):
+    """An output file could not be written (disk full, no permission, a folder in the way).
+
+    The message names the file the user asked for, never a temporary file; the command line
+    reports it like bad input (one line, exit status 2).
+    """

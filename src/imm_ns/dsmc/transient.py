@@ -52,3 +52,51 @@ def transient_replicas(d, q, alpha, xi_s, T0, replicas=20, particles=10_000, see
     return {"t": t, "T_runs": T, "a2_runs": a2, "T": Tm, "T_err": T.std(axis=0, ddof=1) / n,
             "a2": a2.mean(axis=0), "a2_err": a2.std(axis=0, ddof=1) / n, "xi": xi_s * Tm ** -(1 + q),
             "replicas": replicas, "particles": particles}
+
+
+def _key(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end):
+    import hashlib
+    import json
+
+    from .simulate import SIM_VERSION
+    blob = json.dumps({"v": SIM_VERSION, "kind": "transient", "d": d, "q": q, "alpha": alpha, "xi_s": xi_s, "T0": T0,
+                       "replicas": replicas, "particles": particles, "seed": seed, "t_end": t_end}, sort_keys=True)
+    return "transient-" + hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def cached_replicas(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end=20.0, folder=None, resim=False,
+                    only_cached=False, report=None):
+    """Replica means at 60 log-spaced times (xi_ratio = xi*/xi*_s, a2, a2_err, T, T_err, t), from the
+    writable cache or the shipped results (validated by checksum), else simulated and stored.
+    ``only_cached``: None instead of simulating."""
+    import json
+    import time
+    import warnings
+
+    from ..records import atomic_write
+    from . import cache
+    from .simulate import SIM_VERSION
+    name = _key(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end) + ".json"
+    mine = cache.cache_dir(folder) / name
+    for path in ([] if resim else [mine, cache.SHIPPED / name]):
+        if path.is_file():
+            try:
+                entry = json.loads(path.read_text())
+                if entry.get("checksum") != cache.checksum(entry) or entry.get("sim_version") != SIM_VERSION:
+                    raise ValueError("checksum or version mismatch")
+                return entry
+            except (ValueError, OSError) as exc:
+                warnings.warn(f"{path}: untrustworthy DSMC transient ({exc}); ignored", stacklevel=2)
+    if only_cached:
+        return None
+    if report:
+        report(f"DSMC transient: d={d} alpha={alpha:g} T0/T_s={T0:g}, {replicas} replicas of N = {particles}")
+    t0 = time.perf_counter()
+    m = transient_replicas(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end=t_end)
+    body = {"sim_version": SIM_VERSION, "d": d, "q": q, "alpha": alpha, "xi_s": xi_s, "T0": T0, "replicas": replicas,
+            "particles": particles, "seed": seed, "t_end": t_end, "t": m["t"][0].tolist(),
+            "xi_ratio": (m["xi"] / xi_s).tolist(), "a2": m["a2"].tolist(), "a2_err": m["a2_err"].tolist(),
+            "T": m["T"].tolist(), "T_err": m["T_err"].tolist(), "wall_s": time.perf_counter() - t0}
+    entry = {**body, "checksum": cache.checksum(body)}
+    atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True) + "\n")
+    return entry
