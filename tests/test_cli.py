@@ -47,7 +47,7 @@ def test_plot_all(tmp_path):
     assert r.exit_code == 0, r.output
     names = sorted(p.name for p in (tmp_path / "new").iterdir())
     assert names == sorted([f"{n}.csv" for n in builtin_names()] + [f"{n}.png" for n in builtin_names()])
-    assert len(builtin_names()) == 6
+    assert builtin_names() == [f"fig{k}" for k in range(1, 9)]
 
 
 def test_plot_custom_config(tmp_path):
@@ -161,7 +161,7 @@ def test_table_does_not_import_matplotlib():
 def test_check_command(tmp_path, monkeypatch):
     r = run("check", "--golden", str(GOLDEN))
     assert r.exit_code == 0, r.output
-    assert "6 of 6 figures match" in r.output
+    assert "8 of 8 figures match" in r.output
     for name in builtin_names():
         (tmp_path / f"{name}.csv").write_text((GOLDEN / f"{name}.csv").read_text())
     text = (tmp_path / "fig5.csv").read_text().splitlines()

@@ -181,7 +181,7 @@ def test_dev_zero_is_refused_in_bounded_memory_and_time(tmp_path):
     ({"panels": [{"d": 2 + k} for k in range(9)]}, "panels: 9 entries; allowed: at most 8"),
     ({"series": [{"model": "imm", "quantity": "eta_ratio", "column": f"c{k}"} for k in range(33)]},
      "series: 33 entries; allowed: at most 32"),
-    ({"simulated": [{"model": "imm", "alpha": [0.5], "particles": 10**9}]}, "particles: expected an integer in [2, 10000000]"),
+    ({"simulated": [{"model": "imm", "alpha": [0.5], "particles": 10**9}]}, "particles: expected an integer in [1000, 10000000]"),
     ({"simulated": [{"model": "imm", "alpha": [0.5], "particles": 10**7}], "panels": [{"d": 100}]},
      "particles x (d + 1) <= 1e+08"),
     ({"simulated": [{"model": "imm", "alpha": [0.5], "seed": 2**64}]}, "seed: expected an integer in [0, 2**63 - 1]"),

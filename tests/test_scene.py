@@ -46,7 +46,8 @@ CASES = [
     (("figure",), KeyError, "missing key 'figure'"),
     (("series", 0, "quantity"), KeyError, "missing key 'quantity'"),
     (("simulated",), [{"model": "imm", "alpha": [1.2]}], "simulated[0].alpha: alpha must lie in [0, 1]"),
-    (("simulated",), [{"model": "imm", "alpha": [0.5], "particles": 1}], "particles: expected an integer in [2, 10000000]"),
+    (("simulated",), [{"model": "imm", "alpha": [0.5], "particles": 1}], "particles: expected an integer in [1000, 10000000]"),
+    (("simulated",), [{"model": "imm", "alpha": [0.5], "particles": 500}], "particles: expected an integer in [1000"),
     (("output",), "../x", "output: expected a file stem"),
 ]
 

@@ -113,7 +113,11 @@ def png_bytes(scene, columns):
     with warnings.catch_warnings(record=True) as held:
         warnings.filterwarnings("error", message="constrained_layout not applied", category=UserWarning)
         try:
-            fig = render(scene, columns)
+            if getattr(scene, "kind", "alpha") == "unsteady":
+                from .unsteady_scene import render_unsteady
+                fig = render_unsteady(scene, columns)
+            else:
+                fig = render(scene, columns)
             buf = io.BytesIO()
             with rc_context(RC):
                 fig.savefig(buf, format="png")

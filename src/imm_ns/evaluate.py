@@ -20,7 +20,11 @@ def evaluate(scene, sim="run", cache=None, resim=False, workers=None, scheduler=
     quantities of it the scene plots. ``sim``: 'run' simulates the scene's DSMC series that are
     not cached, 'cache' uses cached results only (missing: an error), 'off' skips them.
     ``report``: a function of one line of text, told about the DSMC points being simulated.
+    A ``kind: unsteady`` scene is evaluated by :func:`imm_ns.unsteady_scene.evaluate_unsteady`.
     """
+    if getattr(scene, "kind", "alpha") == "unsteady":
+        from .unsteady_scene import evaluate_unsteady
+        return evaluate_unsteady(scene, sim, cache, resim, report)
     computed = {}
     fc = any(s.quantity in FREE_COOLING for s in scene.series)
     columns = {"alpha": scene.alpha}

@@ -157,8 +157,10 @@ class Mismatch:
             return np.inf
         return abs(self.got - self.expected) / max(abs(self.expected), ATOL)
 
+    xname: str = "alpha"                 # the record's first column: alpha, or xi_ratio (Figs. 7-8)
+
     def __str__(self):
-        return (f"{self.file}: column {self.column}, alpha = {self.alpha:.6g}: expected {self.expected:.17g}, "
+        return (f"{self.file}: column {self.column}, {self.xname} = {self.alpha:.6g}: expected {self.expected:.17g}, "
                 f"got {self.got:.17g}, relative error {self.rel:.3g}")
 
 
@@ -170,9 +172,10 @@ def compare(name, golden, new, rtol=RTOL, atol=ATOL):
         extra = [c for c in new if c not in golden]
         problems.append(f"{name}: columns differ: missing {missing}, unexpected {extra}")
         return problems
-    if len(golden["alpha"]) != len(new["alpha"]):
-        return [f"{name}: {len(golden['alpha'])} rows expected, got {len(new['alpha'])}"]
-    alpha = golden["alpha"]
+    xname = next(iter(golden))                          # alpha (Figs. 1-6) or xi_ratio (Figs. 7-8)
+    if len(golden[xname]) != len(new[xname]):
+        return [f"{name}: {len(golden[xname])} rows expected, got {len(new[xname])}"]
+    alpha = golden[xname]
     bad = []
     for col in golden:
         e, g = golden[col], new[col]
@@ -181,6 +184,6 @@ def compare(name, golden, new, rtol=RTOL, atol=ATOL):
         with np.errstate(invalid="ignore"):
             ok = same_nan | same_inf | (np.abs(g - e) <= atol + rtol * np.abs(e))
         for k in np.flatnonzero(~ok):
-            bad.append(Mismatch(name, col, float(alpha[k]), float(e[k]), float(g[k])))
+            bad.append(Mismatch(name, col, float(alpha[k]), float(e[k]), float(g[k]), xname))
     bad.sort(key=lambda m: -m.rel)
     return bad

@@ -39,6 +39,7 @@ MAX_SERIES = 32
 MAX_SIMULATED = 8                 # DSMC series, each with at most MAX_SIM_POINTS alpha values
 MAX_SIM_POINTS = 201
 MAX_PARTICLES = 10_000_000
+MIN_PARTICLES = 1000              # as the simulate command (imm_ns.dsmc.simulate.MIN_PARTICLES)
 MAX_PARTICLE_NUMBERS = 100_000_000  # N (d + 1) floats of one DSMC state: 800 MB
 MAX_SEED = 2**63 - 1
 MAX_LABEL = 200                   # characters of a label (panel, series, axis)
@@ -304,8 +305,9 @@ def _simulated(raw, where):
     n = raw.get("particles")
     if n is not None:
         n = as_number(n, f"{where}.particles")
-        if n != int(n) or not 2 <= n <= MAX_PARTICLES:
-            raise InputError(f"{where}.particles: expected an integer in [2, {MAX_PARTICLES}], got {n:g}")
+        if n != int(n) or not MIN_PARTICLES <= n <= MAX_PARTICLES:
+            raise InputError(f"{where}.particles: expected an integer in [{MIN_PARTICLES}, {MAX_PARTICLES}] (fewer "
+                             f"bias a2 by about -0.2/N), got {n:g}")
         n = int(n)
     seed = as_number(raw.get("seed", 0), f"{where}.seed")
     if seed != int(seed) or not 0 <= seed <= MAX_SEED:
@@ -316,9 +318,17 @@ def _simulated(raw, where):
 
 
 def parse_scene(data, source="<config>"):
-    """Build a :class:`Scene` from the mapping ``data`` (a loaded YAML document)."""
+    """Build a :class:`Scene` from the mapping ``data`` (a loaded YAML document); ``kind: unsteady``
+    (figures against xi*/xi*_s at fixed theta) builds an :class:`imm_ns.unsteady_scene.UnsteadyScene`."""
     w = str(source)
     _check_numbers(data, w)
+    if isinstance(data, dict) and "kind" in data:
+        from .unsteady_scene import KINDS, parse_unsteady
+        if data["kind"] not in KINDS:
+            raise InputError(f"{w}: kind: unknown kind {_show(data['kind'])}; allowed: {', '.join(KINDS)}")
+        if data["kind"] == "unsteady":
+            return parse_unsteady(data, w)
+        data = {k: v for k, v in data.items() if k != "kind"}
     data = _mapping(data, w, TOP_KEYS)
     for key in ("figure", "params", "alpha", "panels", "series"):
         if key not in data:

@@ -1,0 +1,298 @@
+"""Figures against xi*/xi*_s at fixed theta (``kind: unsteady``, Figs. 7-8): config -> scene ->
+columns (the IMM normal solution of :mod:`imm_ns.unsteady`, trajectories of the exact moment
+equations, DSMC transients) -> CSV -> PNG, as the alpha figures do.
+
+Config (every key checked; ``yaml.safe_load`` and the limits of :mod:`imm_ns.scene`)::
+
+    figure: fig7
+    kind: unsteady
+    params: {q: 0.5, alpha: 0.5}
+    xi_ratio: {start: 0.05, stop: 20, num: 241}      # log grid of xi*/xi*_s (1 is always on it)
+    panels: [{quantity: a2, label: "..."}]            # one panel per quantity: a2 a2_theta eta kappa mu eD
+    series: [{d: 3, theta: 0.5, label: "...", style: {...}, mark_steady: true}]   # drawn in every panel
+    trajectories: [{d: 3, theta: 0.5, T0: [0.05, 20], a2_0: [-0.1, 0.3]}]        # a2 panels only
+    simulated: [{d: 3, theta: 0.5, T0: [0.05, 20], replicas: 20, particles: 10000, seed: 500}]
+    axes: {xlabel: "...", ylabel: "..."}
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import InputError, MissingResultError
+from .state import as_number
+
+KINDS = ("alpha", "unsteady")
+TOP_KEYS = {"figure", "kind", "description", "params", "xi_ratio", "panels", "series", "trajectories", "simulated",
+            "axes", "output", "figsize"}
+QUANTITIES = {"a2": r"$a_2$", "a2_theta": r"$\partial a_2/\partial\theta$", "eta": r"$\eta^*$",
+              "kappa": r"$\kappa^*$", "mu": r"$\mu^*$", "eD": r"$e^*_D$"}
+RATIO_RANGE = (1e-4, 1e4)
+MAX_GRID = 5000
+MAX_T0 = 8
+T0_RANGE = (1e-3, 1e3)
+
+
+@dataclass(frozen=True)
+class UPanel:
+    quantity: str
+    label: str = ""
+    label_at: tuple = (0.05, 0.88)
+
+
+@dataclass(frozen=True)
+class USeries:
+    d: int
+    theta: float
+    label: str = ""
+    style: dict = field(default_factory=dict)
+    mark_steady: bool = True
+
+    def stem(self, quantity):
+        return f"{quantity}_imm_d{self.d}_theta{self.theta:g}"
+
+
+@dataclass(frozen=True)
+class Trajectories:
+    d: int
+    theta: float
+    T0: tuple
+    a2_0: tuple = (0.0,)
+    style: dict = field(default_factory=dict)
+    label: str = "moment equations"
+
+    def stems(self):
+        return [(T0, a0, f"traj_d{self.d}_theta{self.theta:g}_T{T0:g}_a{a0:g}") for T0 in self.T0 for a0 in self.a2_0]
+
+
+@dataclass(frozen=True)
+class Transients:
+    d: int
+    theta: float
+    T0: tuple
+    replicas: int = 20
+    particles: int = 10_000
+    seed: int = 0
+    t_end: float = 20.0
+    style: dict = field(default_factory=dict)
+    label: str = "DSMC"
+
+    def stems(self):
+        return [(T0, self.seed + 1000 * k, f"dsmc_d{self.d}_theta{self.theta:g}_T{T0:g}") for k, T0 in enumerate(self.T0)]
+
+
+@dataclass
+class UnsteadyScene:
+    name: str
+    source: str
+    q: float
+    alpha: float
+    x: np.ndarray
+    panels: list
+    series: list
+    trajectories: list
+    simulated: list
+    xlabel: str
+    ylabel: str
+    description: str = ""
+    output: str = ""
+    figsize: tuple | None = None
+    kind: str = "unsteady"
+
+
+def _d(v, where):
+    d = as_number(v, where, integer=True, what="an integer >= 2")
+    if not 2 <= d <= 10:
+        raise InputError(f"{where}: expected an integer in [2, 10], got {d}")
+    return d
+
+
+def _theta(v, where):
+    th = as_number(v, where)
+    if not 0 < th <= 100:
+        raise InputError(f"{where}: expected a number in (0, 100] (Eq. 4.12), got {th:g}")
+    return th
+
+
+def _numbers(v, where, lo, hi, most=MAX_T0):
+    from .scene import _list
+    vals = tuple(as_number(x, f"{where}[{k}]") for k, x in enumerate(_list(v, where, most=most)))
+    bad = [x for x in vals if not lo <= x <= hi]
+    if bad:
+        raise InputError(f"{where}: {bad[0]:g} is out of range; allowed: {lo:g} to {hi:g}")
+    return vals
+
+
+def parse_unsteady(data, source="<config>"):
+    """A ``kind: unsteady`` config (already read and size-checked by :func:`imm_ns.scene.load_scene`)."""
+    from .scene import _label, _list, _mapping, _pair, _str, _style
+    from .unsteady import _check
+    _mapping(data, source, TOP_KEYS)
+    name = _str(data.get("figure", "figure"), f"{source}: figure", most=100)
+    params = _mapping(data.get("params") or {}, f"{source}: params", {"q", "alpha"})
+    q = as_number(params.get("q", 0.5), f"{source}: params.q")
+    alpha = as_number(params.get("alpha", 0.5), f"{source}: params.alpha")
+    grid = _mapping(data.get("xi_ratio") or {}, f"{source}: xi_ratio", {"start", "stop", "num"})
+    lo, hi = (as_number(grid.get(k, v), f"{source}: xi_ratio.{k}") for k, v in (("start", 0.05), ("stop", 20.0)))
+    num = as_number(grid.get("num", 241), f"{source}: xi_ratio.num", integer=True)
+    if not (RATIO_RANGE[0] <= lo < 1 < hi <= RATIO_RANGE[1]):
+        raise InputError(f"{source}: xi_ratio: start = {lo:g}, stop = {hi:g}; allowed: {RATIO_RANGE[0]:g} <= start < 1 "
+                         f"< stop <= {RATIO_RANGE[1]:g} (both sides of the steady point)")
+    if not 3 <= num <= MAX_GRID:
+        raise InputError(f"{source}: xi_ratio.num: expected an integer in [3, {MAX_GRID}], got {num}")
+    x = np.unique(np.concatenate([np.geomspace(lo, hi, num), [1.0]]))
+    panels = []
+    for i, p in enumerate(_list(data.get("panels"), f"{source}: panels", most=8)):
+        w = f"{source}: panels[{i}]"
+        p = _mapping(p, w, {"quantity", "label", "label_at"})
+        qty = p.get("quantity")
+        if qty not in QUANTITIES:
+            raise InputError(f"{w}.quantity: unknown quantity {qty!r}; allowed: {', '.join(QUANTITIES)}")
+        panels.append(UPanel(qty, _label(p.get("label", ""), f"{w}.label"),
+                             _pair(p["label_at"], f"{w}.label_at", kind="position") if "label_at" in p else (0.05, 0.88)))
+    series = []
+    for j, s in enumerate(_list(data.get("series"), f"{source}: series", most=16)):
+        w = f"{source}: series[{j}]"
+        s = _mapping(s, w, {"d", "theta", "label", "style", "mark_steady"})
+        d, th = _d(s.get("d", 3), f"{w}.d"), _theta(s.get("theta"), f"{w}.theta")
+        _check(d, q, alpha, th)
+        series.append(USeries(d, th, _label(s.get("label", ""), f"{w}.label"), _style(s.get("style"), f"{w}.style"),
+                              bool(s.get("mark_steady", True))))
+    trajectories = []
+    for k, t in enumerate(_list(data.get("trajectories") or [], f"{source}: trajectories", nonempty=False, most=8)):
+        w = f"{source}: trajectories[{k}]"
+        t = _mapping(t, w, {"d", "theta", "T0", "a2_0", "style", "label"})
+        trajectories.append(Trajectories(_d(t.get("d", 3), f"{w}.d"), _theta(t.get("theta"), f"{w}.theta"),
+                                         _numbers(t.get("T0"), f"{w}.T0", *T0_RANGE),
+                                         _numbers(t.get("a2_0", [0.0]), f"{w}.a2_0", -0.5, 1.0),
+                                         _style(t.get("style"), f"{w}.style"),
+                                         _label(t.get("label", "moment equations"), f"{w}.label")))
+    simulated = []
+    for k, m in enumerate(_list(data.get("simulated") or [], f"{source}: simulated", nonempty=False, most=4)):
+        w = f"{source}: simulated[{k}]"
+        m = _mapping(m, w, {"d", "theta", "T0", "replicas", "particles", "seed", "t_end", "style", "label"})
+        reps = as_number(m.get("replicas", 20), f"{w}.replicas", integer=True)
+        n = as_number(m.get("particles", 10_000), f"{w}.particles", integer=True)
+        seed = as_number(m.get("seed", 0), f"{w}.seed", integer=True)
+        t_end = as_number(m.get("t_end", 20.0), f"{w}.t_end")
+        if not (2 <= reps <= 200 and 1000 <= n <= 1_000_000 and 0 <= seed < 2**62 and 0 < t_end <= 200):
+            raise InputError(f"{w}: replicas {reps}, particles {n}, seed {seed}, t_end {t_end:g}; allowed: replicas "
+                             "2-200, particles 1000-1e6, seed >= 0, 0 < t_end <= 200")
+        simulated.append(Transients(_d(m.get("d", 3), f"{w}.d"), _theta(m.get("theta"), f"{w}.theta"),
+                                    _numbers(m.get("T0"), f"{w}.T0", *T0_RANGE), reps, n, seed, t_end,
+                                    _style(m.get("style"), f"{w}.style"), _label(m.get("label", "DSMC"), f"{w}.label")))
+    axes = _mapping(data.get("axes") or {}, f"{source}: axes", {"xlabel", "ylabel"})
+    fs = data.get("figsize")
+    return UnsteadyScene(
+        name=name, source=source, q=q, alpha=alpha, x=x, panels=panels, series=series, trajectories=trajectories,
+        simulated=simulated, xlabel=_label(axes.get("xlabel", r"$\xi^*/\xi^*_\mathrm{s}$"), f"{source}: axes.xlabel"),
+        ylabel=_label(axes.get("ylabel", ""), f"{source}: axes.ylabel"),
+        description=_str(data.get("description", ""), f"{source}: description", most=1000),
+        output=_str(data.get("output", name), f"{source}: output", most=100),
+        figsize=_pair(fs, f"{source}: figsize", kind=("figsize", min(len(panels), 2))) if fs is not None else None)
+
+
+# --- scene -> columns ---------------------------------------------------------------------------------
+
+def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None):
+    """(columns, meta): ``xi_ratio`` first, then per series and panel quantity the normal solution,
+    the trajectories (``_x``, ``_a2``, resampled to the grid's length) and the DSMC transients
+    (``_x``, ``_a2``, ``_a2_err``, NaN-padded)."""
+    import warnings
+
+    from . import unsteady
+    from .unsteady_moments import moment_trajectory
+    x = scene.x
+    cols = {"xi_ratio": x}
+    described = {}
+    for s in scene.series:
+        xs = unsteady.steady_point(s.d, scene.q, scene.alpha, s.theta)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            solved = unsteady.normal_solution(x * xs, s.d, scene.q, scene.alpha, s.theta)
+        for p in scene.panels:
+            cols[s.stem(p.quantity)] = np.asarray(solved[p.quantity], float)
+            described[s.stem(p.quantity)] = {"model": "imm", "quantity": p.quantity, "d": s.d, "q": scene.q,
+                                             "alpha": scene.alpha, "theta": s.theta, "xi_s": xs}
+    n = len(x)
+    for tr in scene.trajectories:
+        xs = unsteady.steady_point(tr.d, scene.q, scene.alpha, tr.theta)
+        for T0, a0, stem in tr.stems():
+            t, xi, a2 = moment_trajectory(tr.d, scene.q, scene.alpha, xs, T0, a0, t_end=60.0, num=n - 1)
+            cols[stem + "_x"], cols[stem + "_a2"] = xi / xs, a2
+            described[stem] = {"moment_equations": True, "d": tr.d, "theta": tr.theta, "T0": T0, "a2_0": a0}
+    if scene.simulated and sim != "off":
+        from .dsmc.transient import cached_replicas
+        for m in scene.simulated:
+            xs = unsteady.steady_point(m.d, scene.q, scene.alpha, m.theta)
+            for T0, seed, stem in m.stems():
+                r = cached_replicas(m.d, scene.q, scene.alpha, xs, T0, m.replicas, m.particles, seed, m.t_end,
+                                    folder=cache, resim=resim, only_cached=(sim == "cache"), report=report)
+                if r is None:
+                    raise MissingResultError(f"{scene.source}: DSMC transient d = {m.d}, theta = {m.theta:g}, "
+                                             f"T0 = {T0:g} is neither shipped nor in the cache; run imm-ns plot "
+                                             + scene.name)
+                for suffix, key in (("_x", "xi_ratio"), ("_a2", "a2"), ("_a2_err", "a2_err")):
+                    col = np.full(n, np.nan)
+                    v = np.asarray(r[key], float)[:n]
+                    col[: len(v)] = v
+                    cols[stem + suffix] = col
+                described[stem] = {"dsmc": True, "d": m.d, "theta": m.theta, "T0": T0, "replicas": m.replicas,
+                                   "particles": m.particles, "seed": seed, "simulator": r["sim_version"]}
+    return cols, {"figure": scene.name, "config": scene.source, "kind": "unsteady", "columns": described}
+
+
+# --- columns -> figure ----------------------------------------------------------------------------------
+
+def render_unsteady(scene, columns):
+    from matplotlib import rc_context
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from .draw import RC
+    n = len(scene.panels)
+    x = np.asarray(columns["xi_ratio"], float)
+    one = int(np.argmin(np.abs(x - 1)))
+    with rc_context(RC):
+        fig = Figure(figsize=scene.figsize or (3.4 * min(n, 2), 2.9 * math.ceil(n / 2)), layout="constrained")
+        FigureCanvasAgg(fig)
+        rows, ncol = math.ceil(n / 2) if n > 2 else 1, min(n, 2)
+        axes = np.atleast_1d(fig.subplots(rows, ncol, squeeze=False).ravel())
+        for ax in axes[n:]:
+            ax.set_visible(False)
+        for i, p in enumerate(scene.panels):
+            ax = axes[i]
+            if p.quantity == "a2":
+                for tr in scene.trajectories:
+                    for k, (T0, a0, stem) in enumerate(tr.stems()):
+                        style = {"color": "0.55", "linewidth": 0.7, "linestyle": "-", **tr.style}
+                        ax.plot(columns[stem + "_x"], columns[stem + "_a2"], label=tr.label if k == 0 else None,
+                                **style)
+            for s in scene.series:
+                y = np.asarray(columns[s.stem(p.quantity)], float)
+                style = {"color": "k", "linestyle": "-", **s.style}
+                ax.plot(x, y, label=s.label or None, **style)
+                if s.mark_steady and np.isfinite(y[one]):
+                    ax.plot([1.0], [y[one]], marker="o", color=style["color"], markersize=4.5, mfc="white",
+                            linestyle="none", zorder=5)
+            if p.quantity == "a2":
+                for m in scene.simulated:
+                    for k, (T0, seed, stem) in enumerate(m.stems()):     # one marker per initial state
+                        xx, yy, ee = (np.asarray(columns[stem + s], float) for s in ("_x", "_a2", "_a2_err"))
+                        ok = np.isfinite(yy)
+                        style = {"color": "k", "markersize": 3.5, **m.style, "marker": "s^Dvo"[k % 5]}
+                        color = style.pop("color")
+                        ax.errorbar(xx[ok], yy[ok], yerr=ee[ok], linestyle="none", mfc="white", mec=color,
+                                    ecolor=color, capsize=1.5, elinewidth=0.7,
+                                    label=rf"{m.label}, $T(0)/T_\mathrm{{s}}={T0:g}$", **style)
+            ax.set_xscale("log")
+            ax.set_xlim(x[0], x[-1])
+            ax.axvline(1.0, color="0.8", linewidth=0.6, zorder=0)
+            ax.set_xlabel(scene.xlabel)
+            ax.set_ylabel(scene.ylabel or QUANTITIES[p.quantity])
+            if p.label:
+                ax.text(*p.label_at, p.label, transform=ax.transAxes, ha="left", va="bottom")
+        axes[0].legend(loc="upper right", fontsize="small")
+    return fig
