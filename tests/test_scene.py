@@ -86,8 +86,26 @@ def test_not_yaml_and_missing_file(tmp_path):
         load_scene(tmp_path / "missing.yaml")
     top = tmp_path / "list.yaml"
     top.write_text("- 1\n- 2\n")
-    with pytest.raises(InputError, match="expected a mapping"):
+    with pytest.raises(InputError, match="expected a YAML mapping of keys .*, got a list"):
         load_scene(top)
+    empty = tmp_path / "empty.yaml"              # issue 9: was "got NoneType"
+    empty.write_text("# nothing\n")
+    with pytest.raises(InputError, match="the config is empty; expected a YAML mapping"):
+        load_scene(empty)
+
+
+def test_bad_mathtext_names_the_label(tmp_path):
+    """Issue 9: a label mathtext cannot parse is named (where and text), in one line."""
+    from click.testing import CliRunner
+
+    from imm_ns.cli import main
+    from imm_ns.scene import find_config
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(find_config("fig3").read_text().replace('label: "(a) $d=2$"', 'label: "(a) $d=\\\\frac{2$"'))
+    assert "frac" in cfg.read_text()
+    r = CliRunner().invoke(main, ["plot", "--config", str(cfg), "--out", str(tmp_path / "o")])
+    err = r.stderr.strip()
+    assert r.exit_code == 2 and "\n" not in err and "panels[0].label" in err and "is not valid mathtext" in err, err
 
 
 def test_unsafe_yaml_tag_is_refused(tmp_path):
@@ -102,3 +120,29 @@ def test_every_shipped_config_parses():
     for name in builtin_names():
         scene = load_scene(find_config(name))
         assert scene.name == name == scene.output
+
+
+def test_fig2_has_difference_insets_and_bad_insets_are_one_line_errors():
+    """Issue 9: Fig. 2's two IHS lines differ by < 0.013: each panel carries an inset of their difference."""
+    import copy
+
+    import yaml
+
+    from imm_ns.scene import find_config, load_builtin, parse_scene
+    scene = load_builtin("fig2")
+    assert all(p.inset is not None and (p.inset.a, p.inset.b) == (2, 1) for p in scene.panels)
+    assert scene.series[2].quantity == "Delta_quadratic" and scene.series[1].quantity == "Delta"
+    raw = yaml.safe_load(find_config("fig2").read_text())
+    for inset, needle in (({"difference": [1, 1]}, "two different series indices"),
+                          ({"difference": [0, 7]}, "two different series indices"),
+                          ({"difference": [2, 1], "bounds": [0.9, 0.1, 0.5, 0.3]}, "inside the panel"),
+                          ({"difference": [2, 1], "where": 1}, "unknown key 'where'")):
+        bad = copy.deepcopy(raw)
+        bad["panels"][0]["inset"] = inset
+        with pytest.raises(InputError) as exc:
+            parse_scene(bad, "fig2.yaml")
+        assert needle in str(exc.value) and "panels[0].inset" in str(exc.value)
+    bad = copy.deepcopy(raw)
+    bad["axes"]["legend"] = "somewhere"
+    with pytest.raises(InputError, match="axes.legend: unknown location"):
+        parse_scene(bad, "fig2.yaml")

@@ -89,6 +89,8 @@ def render(scene, columns):
             if panel.label:
                 ax.text(*panel.label_at, panel.label, transform=ax.transAxes, ha="left", va="bottom")
             ax.minorticks_on()
+            if panel.inset:                 # series[a] - series[b], from the same CSV columns
+                _draw_inset(ax, panel.inset, alpha, columns, scene, i)
         noted = set()                     # a reader should not take invisible error bars for missing ones
         for i, e, size in hidden:
             ax, panel = axes[i], scene.panels[i]
@@ -98,8 +100,49 @@ def render(scene, columns):
                 x0, y0 = panel.label_at if panel.label else (0.04, -0.05)
                 ax.text(x0, y0 + 0.09, "DSMC error bars are smaller\nthan the symbols", transform=ax.transAxes,
                         ha="left", va="bottom", fontsize="x-small")
-        axes[0].legend(loc="best")
+        axes[0].legend(loc=scene.legend)
     return fig
+
+
+def _labels(scene):
+    """(where, text) of every label a scene draws."""
+    out = [("axes.xlabel", scene.xlabel), ("axes.ylabel", scene.ylabel)]
+    out += [(f"panels[{i}].label", p.label) for i, p in enumerate(scene.panels)]
+    out += [(f"series[{j}].label", s.label) for j, s in enumerate(scene.series)]
+    out += [(f"simulated[{k}].label", m.label) for k, m in enumerate(getattr(scene, "simulated", []))]
+    out += [(f"trajectories[{k}].label", t.label) for k, t in enumerate(getattr(scene, "trajectories", []))]
+    return [(w, t) for w, t in out if t]
+
+
+def _bad_label(scene):
+    """(where, label, parser message) of the first label mathtext cannot parse, or None."""
+    from matplotlib.mathtext import MathTextParser
+    parser = MathTextParser("path")
+    for where, text in _labels(scene):
+        if text.count("$") < 2:
+            continue
+        try:
+            parser.parse(text)
+        except (ValueError, RecursionError) as exc:
+            first = " ".join(str(exc).split("\n")[-1].split()) or type(exc).__name__
+            return where, text, first
+    return None
+
+
+def _draw_inset(ax, inset, alpha, columns, scene, i):
+    sa, sb = scene.series[inset.a], scene.series[inset.b]
+    d = scene.panels[i].d
+    y = np.asarray(columns[sa.column_for(d)], float) - np.asarray(columns[sb.column_for(d)], float)
+    sub = ax.inset_axes(list(inset.bounds))
+    x, y = break_at_poles(alpha, y)
+    style = {**DEFAULT_STYLES[sa.model], **sa.style}
+    sub.plot(x, y, **{k: v for k, v in style.items() if k in ("color", "linestyle", "linewidth")})
+    sub.axhline(0.0, color="0.6", linewidth=0.5)
+    sub.tick_params(labelsize="x-small")
+    if scene.xlim:
+        sub.set_xlim(*scene.xlim)
+    if inset.label:
+        sub.set_title(inset.label, fontsize="x-small")
 
 
 def png_bytes(scene, columns):
@@ -128,6 +171,10 @@ def png_bytes(scene, columns):
                              f"panel(s), labels and legend ({n} entries); allowed: a larger figsize, shorter "
                              "labels or fewer series") from None
         except ValueError as exc:
+            bad = _bad_label(scene)
+            if bad:
+                raise InputError(f"{scene.source}: {bad[0]}: {bad[1]!r} is not valid mathtext "
+                                 f"({bad[2]}); allowed: plain text or matplotlib mathtext ($...$)") from None
             msg = " ".join(str(exc).split())
             raise InputError(f"{where} (check labels and styles): {msg}") from None
         except RecursionError:          # mathtext parses nested groups recursively

@@ -71,6 +71,17 @@ class Panel:
     label: str = ""
     ylim: tuple | None = None
     label_at: tuple = (0.05, 0.06)     # panel-label position, axes fraction
+    inset: "Inset | None" = None
+
+
+@dataclass(frozen=True)
+class Inset:
+    """A small axes inside a panel showing series[a] - series[b] of that panel (two lines too close to
+    tell apart at the panel's scale)."""
+    a: int
+    b: int
+    bounds: tuple = (0.45, 0.12, 0.5, 0.38)    # x0, y0, width, height in axes fractions
+    label: str = ""
 
 
 @dataclass(frozen=True)
@@ -115,6 +126,7 @@ class Scene:
     xlabel: str = r"$\alpha$"
     ylabel: str = ""
     xlim: tuple | None = (0.0, 1.0)
+    legend: str = "best"
     figsize: tuple | None = None
     output: str = ""
     description: str = ""
@@ -230,6 +242,8 @@ def _pair(value, where, *, kind):
     return (lo, hi)
 
 
+LEGEND_LOCS = ("best", "upper right", "upper left", "lower left", "lower right", "right", "center left",
+               "center right", "lower center", "upper center", "center")
 LINESTYLES = ("-", "--", "-.", ":", "solid", "dashed", "dashdot", "dotted", "none", "None", "")
 
 
@@ -317,12 +331,34 @@ def _simulated(raw, where):
                      style=_style(raw.get("style"), f"{where}.style"))
 
 
+def _inset(raw, where, n_series):
+    raw = _mapping(raw, where, {"difference", "bounds", "label"})
+    diff = _list(raw.get("difference"), f"{where}.difference", most=2)
+    idx = [as_number(v, f"{where}.difference", integer=True) for v in diff]
+    if len(idx) != 2 or idx[0] == idx[1] or not all(0 <= k < n_series for k in idx):
+        raise InputError(f"{where}.difference: expected [a, b], two different series indices in [0, {n_series - 1}] "
+                         f"(the inset draws series[a] - series[b]), got {_show(diff)}")
+    bounds = raw.get("bounds", [0.45, 0.12, 0.5, 0.38])
+    ok = isinstance(bounds, list) and len(bounds) == 4
+    b = tuple(as_number(v, f"{where}.bounds") for v in bounds) if ok else ()
+    if not ok or not (0 <= b[0] < 1 and 0 <= b[1] < 1 and 0.1 <= b[2] <= 1 - b[0] and 0.1 <= b[3] <= 1 - b[1]):
+        raise InputError(f"{where}.bounds: expected [x0, y0, width, height] in axes fractions inside the panel, "
+                         f"width and height >= 0.1, got {_show(bounds)}")
+    return Inset(idx[0], idx[1], b, _label(raw.get("label", ""), f"{where}.label"))
+
+
 def parse_scene(data, source="<config>"):
     """Build a :class:`Scene` from the mapping ``data`` (a loaded YAML document); ``kind: unsteady``
     (figures against xi*/xi*_s at fixed theta) builds an :class:`imm_ns.unsteady_scene.UnsteadyScene`."""
     w = str(source)
+    if data is None:
+        raise InputError(f"{w}: the config is empty; expected a YAML mapping with the keys figure, params, alpha, "
+                         "panels, series (see imm-ns list and the shipped configs)")
+    if not isinstance(data, dict):
+        raise InputError(f"{w}: expected a YAML mapping of keys (figure, params, alpha, panels, series), got a "
+                         f"{ {list: 'list', str: 'string'}.get(type(data), type(data).__name__)}")
     _check_numbers(data, w)
-    if isinstance(data, dict) and "kind" in data:
+    if "kind" in data:
         from .unsteady_scene import KINDS, parse_unsteady
         if data["kind"] not in KINDS:
             raise InputError(f"{w}: kind: unknown kind {_show(data['kind'])}; allowed: {', '.join(KINDS)}")
@@ -346,20 +382,25 @@ def parse_scene(data, source="<config>"):
     panels = []
     for i, raw in enumerate(_list(data["panels"], f"{w}: panels", most=MAX_PANELS)):
         where = f"{w}: panels[{i}]"
-        raw = _mapping(raw, where, {"d", "label", "ylim", "label_at"})
+        raw = _mapping(raw, where, {"d", "label", "ylim", "label_at", "inset"})
         if "d" not in raw:
             raise InputError(f"{where}: missing key 'd'")
         d = check_params(raw["d"], 0.5, 0.5, 1.0, where=where).d
         panels.append(Panel(d=d, label=_label(raw.get("label", ""), f"{where}.label"),
                             ylim=_pair(raw["ylim"], f"{where}.ylim", kind="ylim") if "ylim" in raw else None,
                             label_at=_pair(raw["label_at"], f"{where}.label_at", kind="position")
-                            if "label_at" in raw else (0.05, 0.06)))
+                            if "label_at" in raw else (0.05, 0.06),
+                            inset=_inset(raw["inset"], f"{where}.inset", len(data["series"]))
+                            if "inset" in raw else None))
     series = tuple(_series(raw, f"{w}: series[{j}]") for j, raw in enumerate(_list(data["series"], f"{w}: series",
                                                                                most=MAX_SERIES)))
     simulated = tuple(_simulated(raw, f"{w}: simulated[{k}]")
                       for k, raw in enumerate(_list(data.get("simulated") or [], f"{w}: simulated", nonempty=False,
                                                   most=MAX_SIMULATED)))
-    axes = _mapping(data.get("axes") or {}, f"{w}: axes", {"xlabel", "ylabel", "xlim"})
+    axes = _mapping(data.get("axes") or {}, f"{w}: axes", {"xlabel", "ylabel", "xlim", "legend"})
+    legend = axes.get("legend", "best")
+    if legend not in LEGEND_LOCS:
+        raise InputError(f"{w}: axes.legend: unknown location {_show(legend)}; allowed: {', '.join(LEGEND_LOCS)}")
     figsize = _pair(data["figsize"], f"{w}: figsize", kind=("figsize", len(panels))) if "figsize" in data else None
     output = _str(data.get("output", name), f"{w}: output")
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", output):
@@ -369,6 +410,7 @@ def parse_scene(data, source="<config>"):
                   simulated=simulated, xlabel=_label(axes.get("xlabel", r"$\alpha$"), f"{w}: axes.xlabel"),
                   ylabel=_label(axes.get("ylabel", ""), f"{w}: axes.ylabel"),
                   xlim=_pair(axes["xlim"], f"{w}: axes.xlim", kind="xlim") if "xlim" in axes else (0.0, 1.0),
+                  legend=legend,
                   figsize=figsize, output=output,
                   description=_str(data.get("description", ""), f"{w}: description", most=MAX_DESCRIPTION))
     for k, sim in enumerate(simulated):
