@@ -173,7 +173,7 @@ def test_check_command(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("old,new,needle", [
-    (r'ylabel: "[^"]*"', 'ylabel: "$\\\\frac{$"', "cannot draw the figure"),
+    (r'ylabel: "[^"]*"', 'ylabel: "$\\\\frac{$"', "axes.ylabel"),
     ("color: k, linestyle: \"-\"", "color: notacolour, linestyle: \"-\"", "not a matplotlib color"),
     ("num: 201", "num: 1e9", "at most 100000 points"),
 ])
