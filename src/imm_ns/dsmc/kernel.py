@@ -19,6 +19,12 @@ multiplication (F is advanced by a short Taylor series of exp(-gamma dt) per att
 reference t_ref is moved whenever convenient: G_p *= F, F = 1). Without drag the clock is t_p.
 A row is one 32-byte block for d = 3 (one cache line touched per particle), and the pair indices
 are drawn a few attempts ahead from their own stream so that their rows can be prefetched.
+
+Uniform shear flow (compile-time option ``shear``, see ``exact_chunk`` and docs/dsmc_transport.md):
+between events the peculiar velocity also obeys dV_x/dt = -a V_y; the exact propagator is
+exp(-gamma tau) (I - A tau) with A = a e_x e_y^T and a closed-form Gaussian noise covariance. The
+state then has one more column, ``s[p, d + 1]`` = t_p (the shear term needs tau itself). With
+``shear`` omitted (None) the branch is removed at compile time and the loop is the a2 one.
 """
 from __future__ import annotations
 
@@ -283,6 +289,61 @@ def _ou(s, p, t, F, Finv, gamma, xi2, cvar, noise, off, d):
 
 
 @njit(cache=True, inline="always")
+def trunc_exp_moments(x, e):
+    """Mean m and variance v of s in [0, 1] with density proportional to exp(-x s), x = 2 gamma tau >= 0,
+    given e = exp(-gamma tau) = exp(-x/2): m = 1/x - 1/expm1(x), v = 1/x^2 - e^x/expm1(x)^2. Series
+    below x = 0.1 (truncation < 1e-17; the closed forms lose ~3 digits there), closed forms above, written
+    with e so that no transcendental is evaluated."""
+    if x < 0.1:
+        x2 = x * x
+        m = 0.5 - x * (1.0 / 12.0 - x2 * (1.0 / 720.0 - x2 * (1.0 / 30240.0 - x2 * (1.0 / 1209600.0))))
+        v = 1.0 / 12.0 - x2 * (1.0 / 240.0 - x2 * (1.0 / 6048.0 - x2 * (1.0 / 172800.0 - x2 * (1.0 / 5322240.0))))
+        return m, v
+    e2 = e * e
+    r = e2 / ((1.0 - e) * (1.0 + e))               # 1/expm1(x)
+    ix = 1.0 / x
+    return ix - r, ix * ix - r * (1.0 + r)          # e^x / expm1(x)^2 = r (1 + r)
+
+
+@njit(cache=True, inline="always")
+def _ou_shear(s, p, t, F, Finv, gamma, xi2, cvar, noise, off, d, a):
+    """Exact update of particle p from its clock to t under drag, noise and the shear dV_x/dt = -a V_y:
+    mean e (I - A tau) V, A = a e_x e_y^T; noise n_y = sd Z_y, n_c = sd Z_c (c >= 2) and
+    n_x = -a tau m n_y + sd sqrt(1 + (a tau)^2 v) Z_x, with sd^2 = xi2 (1 - e^2)/(2 gamma) and (m, v) the
+    moments of ``trunc_exp_moments`` (no drag: sd^2 = xi2 tau, m = 1/2, v = 1/12) -- the closed-form
+    covariance xi2 int_0^tau exp(-2 gamma u) (I - A u)(I - A u)^T du. With a = 0 every operation
+    reduces exactly (bit for bit) to ``_ou``. Sets both clocks (G_p = 1/F with drag, t_p = t)."""
+    tau = t - s[p, d + 1]
+    if gamma > 0.0:
+        e = F * s[p, d]
+        s[p, d] = Finv
+    else:
+        e = 1.0
+        s[p, d] = t
+    vy = s[p, 1]
+    vx = s[p, 0] - a * tau * vy
+    if xi2 > 0.0:
+        if gamma > 0.0:
+            sd = math.sqrt(cvar * max(0.0, (1.0 - e) * (1.0 + e)))
+            m, v = trunc_exp_moments(2.0 * gamma * tau, e)
+        else:
+            sd = math.sqrt(cvar * max(0.0, tau))
+            m, v = 0.5, 1.0 / 12.0
+        at = a * tau
+        ny = sd * noise[off + 1]
+        s[p, 0] = vx * e + (-at * m * ny + sd * math.sqrt(1.0 + at * at * v) * noise[off])
+        s[p, 1] = vy * e + ny
+        for c in range(2, d):
+            s[p, c] = s[p, c] * e + sd * noise[off + c]
+    else:
+        s[p, 0] = vx * e
+        s[p, 1] = vy * e
+        for c in range(2, d):
+            s[p, c] *= e
+    s[p, d + 1] = t
+
+
+@njit(cache=True, inline="always")
 def _pair(S, n):
     i, S = index(S, n)
     j, S = index(S, n - 1)
@@ -290,18 +351,28 @@ def _pair(S, n):
     return i, j, S
 
 
-@njit(cache=True)
-def rebase_clocks(s, F):
-    """Move the drag clocks' reference to the current time: G_p *= F (then F = 1)."""
-    n, d = s.shape[0], s.shape[1] - 1
-    for p in range(n):
+@njit(cache=True, inline="always")
+def _rebase(s, F, d):
+    for p in range(s.shape[0]):
         s[p, d] *= F
 
 
 @njit(cache=True)
-def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax):
+def rebase_clocks(s, F):
+    """Move the drag clocks' reference to the current time: G_p *= F (then F = 1). State (n, d+1)."""
+    _rebase(s, F, s.shape[1] - 1)
+
+
+@njit(cache=True)
+def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None):
     """Process n_att attempts on the particle state ``s`` (n, d+1) from time t (F = exp(-gamma (t - t_ref))),
     d = len(dims) (see ``dims``).
+
+    ``shear``: omitted or None (the a2 runs; the shear branch is pruned at compile time, so this is the
+    same machine code as before the option existed), or the shear rate a (a float, a separate
+    compilation): uniform shear flow, dV_x/dt = -a V_y between events (``_ou_shear``); ``s`` is then
+    (n, d+2) with ``s[p, d+1]`` = t_p, and every particle is advanced at every attempt even without
+    thermostat. The random numbers drawn are the same in both cases (shear draws none).
 
     Random numbers from the two streams in ``st`` (8 words): the pair indices from the second
     (drawn LOOKAHEAD attempts ahead, in order), all else from the first: per attempt an exponential waiting time, the OU noise of both particles (2d
@@ -312,8 +383,12 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax):
     """
     n = s.shape[0]
     d = len(dims)
-    assert s.shape[1] == d + 1
-    thermo = gamma > 0.0 or xi2 > 0.0
+    if shear is not None:
+        assert s.shape[1] == d + 2 and d >= 2
+        thermo = True
+    else:
+        assert s.shape[1] == d + 1
+        thermo = gamma > 0.0 or xi2 > 0.0
     cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
     inv_rate = 1.0 / rate
     g = carray(_stack(dims, 1, np.float64), d)
@@ -350,14 +425,18 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax):
             if gamma > 0.0:
                 F *= _expneg(gamma * dt)
                 if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
-                    rebase_clocks(s, F)
+                    _rebase(s, F, d)
                     F = 1.0
                 Finv = 1.0 / F
             if xi2 > 0.0:
                 for c in range(2 * d):
                     z[c], S = normal(S)
-            _ou(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d)
-            _ou(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d)
+            if shear is not None:
+                _ou_shear(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d, shear)
+                _ou_shear(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d, shear)
+            else:
+                _ou(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d)
+                _ou(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d)
         gg = 0.0
         for c in range(d):
             g[c] = s[i, c] - s[j, c]
