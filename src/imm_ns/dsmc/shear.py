@@ -315,36 +315,48 @@ def eta_theory(p, xi=None):
 def measure_eta(params, a_stars=DEFAULT_A_STARS, samples=2000, accuracy=None, max_seconds=None, T0=None):
     """eta*_s by DSMC: runs at each a* (seed params.seed + k for the k-th), fit eta*(a*) = eta* + c a*^2.
 
-    T0 (the unsheared steady temperature used in eta_0) defaults to 1, exact for IMM; for IHS pass the
-    T_s measured at a = 0 (``steady_temperature``) -- the result is then eta_s / eta_0(T_s), and the
-    theory is also evaluated at the xi*_s reached, xi_b^2/(T_s nu(T_s)).
-    Returns dict with the per-a* runs, the fit, the extrapolation bias c a*^2 at each a*, and the theory."""
-    T0 = 1.0 if T0 is None else float(T0)
+    Each run reduces P_xy with eta_0(T = 1). T0, the unsheared steady temperature, is exactly 1 for IMM;
+    for IHS (where T_s settles slightly away from 1) it is, by default, the a* -> 0 extrapolation of the
+    runs' T (fit T = T_0 + c_T a*^2), and the fitted eta* is rescaled to eta_s/eta_0(T_0)
+    (factor nu(T_0)/(T_0 nu(1)), its error propagated); the theory is then given both at the target
+    xi*_s and at the xi*_s reached, xi_b^2/(T_0 nu(T_0)). Returns the per-a* runs, the fit, the fitted
+    extrapolation bias c a*^2 at each a* (with its error), the theory and z."""
     runs = []
     for k, a in enumerate(a_stars):
-        r = ShearRun(replace(params, seed=params.seed + k), a, T0=T0)
+        r = ShearRun(replace(params, seed=params.seed + k), a, T0=1.0)
         runs.append(r.run(samples=samples, accuracy=accuracy, max_seconds=max_seconds))
     x = np.array([r["a_star"] for r in runs])
     fit = fit_quadratic(x, [r["eta"] for r in runs], [r["eta_err"] for r in runs])
     fitT = fit_quadratic(x, [r["T"] for r in runs], [r["T_err"] for r in runs])
     gamma, xi2 = thermostat(params)
-    nu0 = collision_frequency(params.model, params.d, params.q, T0)
+    d = params.d
+    if T0 is None:
+        T0, T0_err = (1.0, 0.0) if params.model == "imm" else (fitT["eta"], fitT["eta_err"])
+    else:
+        T0, T0_err = float(T0), 0.0
+    nu1 = collision_frequency(params.model, d, params.q, 1.0)
+    nu0 = collision_frequency(params.model, d, params.q, T0)
+    scale = nu0 / (T0 * nu1)                                   # eta_0(1) / eta_0(T0)
+    dlog = (1.0 - (params.q if params.model == "imm" else 0.5)) * T0_err / T0
+    eta = fit["eta"] * scale
+    eta_err = math.hypot(fit["eta_err"] * scale, eta * dlog)
     xi_reached = xi2 / (T0 * nu0)
     th = eta_theory(params)
     out = {"params": asdict(params), "a_stars": list(map(float, x)), "runs": runs, "fit": fit,
-           "T_fit": {"T0_extrapolated": fitT["eta"], "T0_err": fitT["eta_err"], "c": fitT["c"]},
-           "eta": fit["eta"], "eta_err": fit["eta_err"],
-           "bias": [float(fit["c"] * a * a) for a in x], "bias_err": [float(fit["c_err"] * a * a) for a in x],
-           "theory": th, "z": (fit["eta"] - th) / fit["eta_err"], "T0": T0, "xi_reached": xi_reached,
+           "T_fit": {"T0": fitT["eta"], "T0_err": fitT["eta_err"], "c": fitT["c"], "c_err": fitT["c_err"]},
+           "T0": T0, "T0_err": T0_err, "eta": eta, "eta_err": eta_err,
+           "bias": [float(fit["c"] * scale * a * a) for a in x],
+           "bias_err": [float(fit["c_err"] * scale * a * a) for a in x],
+           "theory": th, "z": (eta - th) / eta_err, "xi_reached": xi_reached,
            "collisions": int(sum(r["collisions"] for r in runs)), "wall_s": float(sum(r["wall_s"] for r in runs))}
     if params.model == "imm":
-        ex = [imm_usf_exact(a, params.d, params.alpha, theory(params)[0], params.q, params.beta) for a in x]
+        ex = [imm_usf_exact(a, d, params.alpha, theory(params)[0], params.q, params.beta) for a in x]
         out["exact_finite_a"] = [e["eta"] for e in ex]
         out["z_finite_a"] = [(r["eta"] - e["eta"]) / r["eta_err"] for r, e in zip(runs, ex)]
     else:
-        th_r = eta_theory(params, xi=xi_reached) if T0 != 1.0 else th
+        th_r = eta_theory(params, xi=xi_reached)
         out["theory_at_xi_reached"] = th_r
-        out["z_at_xi_reached"] = (fit["eta"] - th_r) / fit["eta_err"]
+        out["z_at_xi_reached"] = (eta - th_r) / eta_err
     return out
 
 
@@ -353,3 +365,26 @@ def steady_temperature(params, samples=1500):
     from .simulate import Simulation
     r = Simulation(params).run(max_samples=samples)
     return r["T"], r["T_err"]
+
+
+def eta_to_accuracy(params, rel=0.01, a_stars=DEFAULT_A_STARS, step=200, max_seconds=600.0):
+    """Run the a* points side by side, adding ``step`` samples to each in turn, until the extrapolated
+    eta* has a standard error <= rel * eta* (checked once every run has MIN_TAIL post-relaxation
+    samples). Returns (the ``measure_eta``-like dict of the final state, wall seconds of simulation)."""
+    sims = [ShearRun(replace(params, seed=params.seed + k), a) for k, a in enumerate(a_stars)]
+    start = time.perf_counter()
+    target = MIN_TAIL + 100
+    while True:
+        for s in sims:
+            s.run(samples=target)
+        res = [s.result() for s in sims]
+        if all(r["samples"] >= MIN_TAIL for r in res):
+            fit = fit_quadratic([r["a_star"] for r in res], [r["eta"] for r in res], [r["eta_err"] for r in res])
+            if fit["eta_err"] <= rel * abs(fit["eta"]) or time.perf_counter() - start > max_seconds:
+                break
+        target += step
+    wall = time.perf_counter() - start
+    th = eta_theory(params)
+    return {"eta": fit["eta"], "eta_err": fit["eta_err"], "theory": th, "z": (fit["eta"] - th) / fit["eta_err"],
+            "fit": fit, "samples_per_run": target, "collisions": int(sum(s.collisions for s in sims)),
+            "wall_s": wall}
