@@ -371,7 +371,7 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     ``shear``: omitted or None (the a2 runs; the shear branch is pruned at compile time, so this is the
     same machine code as before the option existed), or the shear rate a (a float, a separate
     compilation): uniform shear flow, dV_x/dt = -a V_y between events (``_ou_shear``); ``s`` is then
-    (n, d+2) with ``s[p, d+1]`` = t_p, and every particle is advanced at every attempt even without
+    (n, >= d+2) with ``s[p, d+1]`` = t_p (further columns are padding), and every particle is advanced at every attempt even without
     thermostat. The random numbers drawn are the same in both cases (shear draws none).
 
     Random numbers from the two streams in ``st`` (8 words): the pair indices from the second
@@ -384,7 +384,7 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     n = s.shape[0]
     d = len(dims)
     if shear is not None:
-        assert s.shape[1] == d + 2 and d >= 2
+        assert s.shape[1] >= d + 2 and d >= 2            # columns beyond d + 1: padding (one cache line per row)
         thermo = True
     else:
         assert s.shape[1] == d + 1

@@ -73,11 +73,17 @@ def propagator(tau, a, gamma, xi2, d):
 # --- state and measurement --------------------------------------------------------------------
 
 def shear_state(n, d):
-    """(n, d+2) float array, one row per particle: velocity, drag clock (G_p, or t_p without drag), t_p;
-    contiguous, starting on a 64-byte boundary (a d = 3 row is 40 bytes: some rows straddle two lines)."""
-    buf = np.empty(n * (d + 2) + 8)
+    """(n, w) float array, one row per particle: velocity, drag clock (G_p, or t_p without drag), t_p, then
+    padding: w = d + 2 rounded up to 4 or 8 doubles (d = 2: 32 bytes, d = 3: 64 bytes, one cache line;
+    unpadded 40-byte rows straddle two lines and cost 40 % of the throughput at N = 10^5, measured),
+    rows starting on 64-byte boundaries."""
+    w = d + 2
+    w = 4 if w <= 4 else (8 if w <= 8 else w)
+    buf = np.empty(n * w + 8)
     off = (-buf.ctypes.data % 64) // 8
-    return buf[off: off + n * (d + 2)].reshape(n, d + 2)
+    s = buf[off: off + n * w].reshape(n, w)
+    s[:, d + 2:] = 0.0
+    return s
 
 
 @njit(cache=True)
