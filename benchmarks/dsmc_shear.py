@@ -127,16 +127,46 @@ def validate(particles, samples, seed, csv_path, only_imm):
     return rows
 
 
+def replicas(n_rep, particles, samples, seed, point=("imm", 3, 0.5, 1.0, 0.5)):
+    """Calibration of the error bars: n_rep independent extrapolations at one IMM point; the spread of
+    eta* between them against the mean reported error, mean z^2 against (5.14), and the same for every
+    finite-a* run against the exact finite-shear state."""
+    m, d, a, xi, q = point
+    z, zf, e, errs, spread_f = [], [], [], [], {}
+    for r in range(n_rep):
+        out = measure_eta(SimParams(m, d, a, xi, 0.5, q, particles=particles, seed=seed + 10 * r), samples=samples)
+        z.append(out["z"])
+        e.append(out["eta"])
+        errs.append(out["eta_err"])
+        zf += out["z_finite_a"]
+        for x, run in zip(out["a_stars"], out["runs"]):
+            spread_f.setdefault(x, []).append((run["eta"], run["eta_err"]))
+    z, zf = np.array(z), np.array(zf)
+    print(f"{n_rep} replicas of {point}, N = {particles}, {samples} samples per a*:")
+    print(f"  extrapolated: mean eta* - (5.14) = {np.mean(e) - out['theory']:+.2e} +- {np.std(e, ddof=1) / math.sqrt(n_rep):.1e}, "
+          f"spread / mean error = {np.std(e, ddof=1) / np.mean(errs):.3f}, mean z^2 = {np.mean(z * z):.3f}, "
+          f"|z| > 2: {np.mean(abs(z) > 2):.3f}")
+    for x, v in spread_f.items():
+        v = np.array(v)
+        print(f"  a* = {x:g}: spread / mean error = {v[:, 0].std(ddof=1) / v[:, 1].mean():.3f}")
+    print(f"  finite a* against the exact state: mean z^2 = {np.mean(zf * zf):.3f} ({len(zf)} runs), "
+          f"|z| > 2: {np.mean(abs(zf) > 2):.3f}, |z| > 3: {np.mean(abs(zf) > 3):.3f}", flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--validate", action="store_true")
     ap.add_argument("--imm-only", action="store_true")
+    ap.add_argument("--replicas", type=int, default=0, help="calibration study with this many replicas")
     ap.add_argument("--particles", type=int, default=None)
     ap.add_argument("--samples", type=int, default=1500)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seed", type=int, default=2024)
     ap.add_argument("--csv", default=None)
     a = ap.parse_args(argv)
+    if a.replicas:
+        replicas(a.replicas, a.particles or 2000, a.samples, a.seed)
+        return
     if a.validate:
         validate(a.particles or 10_000, a.samples, a.seed, a.csv, a.imm_only)
         return

@@ -247,12 +247,16 @@ class ShearRun:
 
     def run(self, samples=2000, accuracy=None, max_seconds=None):
         """Run until ``samples`` samples (or relative error of eta <= accuracy, checked every 100 samples
-        once MIN_TAIL post-relaxation samples exist, or max_seconds). Returns ``result()``."""
+        once MIN_TAIL post-relaxation samples exist, or max_seconds). A run that reaches ``samples`` with
+        fewer than MIN_TAIL samples after the relaxation cut (no error bar) is extended, 100 samples at a
+        time, until it has them (found: a cut of > 100 samples in 1100 left a point without error bar,
+        silently dropped from the fit). Returns ``result()``."""
         start = time.perf_counter()
         while True:
             ns = len(self.Ts)
-            if samples is not None and ns >= samples:
-                break
+            if samples is not None and ns >= samples and (ns - samples) % 100 == 0:
+                if self.result()["samples"] >= MIN_TAIL:      # MSER cuts at most half: ends by 2 MIN_TAIL
+                    break
             if max_seconds is not None and time.perf_counter() - start >= max_seconds:
                 break
             if accuracy is not None and ns % 100 == 0 and ns >= MIN_TAIL:
