@@ -89,17 +89,18 @@ VALIDATION = ([("imm", 3, 0.5, 1.0, 0.5)]
               + [("imm", d, a, xi, 0.5) for d in (2, 3) for a in (0.2, 0.5, 0.8) for xi in (0.62, 1.0)
                  if (d, a, xi) != (3, 0.5, 1.0)]
               + [("imm", 3, 0.5, 1.0, 0.0), ("imm", 2, 0.2, 0.62, 0.0)]
-              + [("ihs", 3, a, 1.0, 0.5) for a in (0.2, 0.5, 0.8)] + [("ihs", 2, 0.5, 1.0, 0.5)])
+              + [("ihs", 3, a, 1.0, 0.5) for a in (0.2, 0.5, 0.8)] + [("ihs", 2, 0.5, 1.0, 0.5)]
+              + [("ihs", 3, 0.2, 0.62, 0.5), ("ihs", 2, 0.2, 1.0, 0.5)])
 
 
-def validate(particles, samples, seed, csv_path, only_imm):
+def validate(particles, samples, seed, csv_path, only_imm, only_ihs=False):
     cols = ["model", "d", "alpha", "xi", "q", "eta", "eta_err", "rel_err", "theory", "z", "theory_xi_reached",
-            "z_xi_reached", "T0", "xi_reached", "c", "c_err", "bias_at_0.1", "bias_at_0.3", "chi2", "max_abs_z_finite_a",
-            "eta_a0.1", "eta_a0.2", "eta_a0.3", "collisions", "wall_s"]
+            "z_xi_reached", "T0", "xi_reached", "c", "c_err", "bias_at_amin", "bias_at_amax", "truncation_bias", "chi2",
+            "max_abs_z_finite_a", "eta_a0.1", "eta_a0.15", "eta_a0.2", "collisions", "wall_s"]
     rows = []
     print("| " + " | ".join(cols) + " |")
     for k, (m, d, a, xi, q) in enumerate(VALIDATION):
-        if only_imm and m != "imm":
+        if (only_imm and m != "imm") or (only_ihs and m != "ihs"):
             continue
         p = SimParams(m, d, a, xi, 0.5, q, particles=particles, seed=seed + 10 * k)
         r = measure_eta(p, samples=samples)
@@ -108,7 +109,8 @@ def validate(particles, samples, seed, csv_path, only_imm):
                    rel_err=r["eta_err"] / r["eta"], theory=r["theory"], z=r["z"],
                    theory_xi_reached=r.get("theory_at_xi_reached", r["theory"]),
                    z_xi_reached=r.get("z_at_xi_reached", r["z"]), T0=r["T0"], xi_reached=r["xi_reached"],
-                   c=f["c"], c_err=f["c_err"], **{"bias_at_0.1": r["bias"][0], "bias_at_0.3": r["bias"][-1]},
+                   c=f["c"], c_err=f["c_err"], bias_at_amin=r["bias"][0], bias_at_amax=r["bias"][-1],
+                   truncation_bias=r.get("truncation_bias", float("nan")),
                    chi2=f["chi2"],
                    max_abs_z_finite_a=max(abs(z) for z in r["z_finite_a"]) if "z_finite_a" in r else float("nan"),
                    **{f"eta_a{x:g}": run["eta"] for x, run in zip(r["a_stars"], r["runs"])},
@@ -157,6 +159,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--validate", action="store_true")
     ap.add_argument("--imm-only", action="store_true")
+    ap.add_argument("--ihs-only", action="store_true")
     ap.add_argument("--replicas", type=int, default=0, help="calibration study with this many replicas")
     ap.add_argument("--particles", type=int, default=None)
     ap.add_argument("--samples", type=int, default=1500)
@@ -168,7 +171,7 @@ def main(argv=None):
         replicas(a.replicas, a.particles or 2000, a.samples, a.seed)
         return
     if a.validate:
-        validate(a.particles or 10_000, a.samples, a.seed, a.csv, a.imm_only)
+        validate(a.particles or 10_000, a.samples, a.seed, a.csv, a.imm_only, a.ihs_only)
         return
     for n in ((a.particles,) if a.particles else (2000, 10_000)):
         time_to_accuracy(n, 0.01, a.repeats, a.seed)

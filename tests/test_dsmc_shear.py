@@ -225,7 +225,7 @@ def test_fit_quadratic_recovers_a_known_curve():
 
 
 def test_imm_eta_agrees_with_5_14():
-    """IMM, d = 3, alpha = 0.5, xi*_s = 1, beta = q = 1/2: eta*_s extrapolated from a* = 0.1, 0.2, 0.3 within
+    """IMM, d = 3, alpha = 0.5, xi*_s = 1, beta = q = 1/2: eta*_s extrapolated from a* = 0.1, 0.15, 0.2 within
     4 sigma of (5.14), and every finite-a* point within 4 sigma of the exact finite-shear state."""
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=5000, seed=11)
     r = measure_eta(p, samples=1100)

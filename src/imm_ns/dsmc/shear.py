@@ -41,7 +41,9 @@ from .simulate import (BATCHES, MIN_BATCH, MIN_TAIL, SimParams, check_sim_params
                        solid_angle, tau_int, theory, thermostat)
 
 SHEAR_VERSION = "1"
-DEFAULT_A_STARS = (0.1, 0.2, 0.3)
+DEFAULT_A_STARS = (0.1, 0.15, 0.2)
+# Chosen on the exact IMM curves: a quadratic fit over a* = 0.1-0.3 misses the a* -> 0 limit by up to 1.1 of
+# its error (d = 2, alpha = 0.2, xi*_s = 0.62: the a*^4 term), over 0.1-0.2 by at most 0.22 of it.
 
 
 # --- the propagator in closed form (NumPy; tests and docs) ------------------------------------
@@ -363,6 +365,8 @@ def measure_eta(params, a_stars=DEFAULT_A_STARS, samples=2000, accuracy=None, ma
         ex = [imm_usf_exact(a, d, params.alpha, theory(params)[0], params.q, params.beta) for a in x]
         out["exact_finite_a"] = [e["eta"] for e in ex]
         out["z_finite_a"] = [(r["eta"] - e["eta"]) / r["eta_err"] for r, e in zip(runs, ex)]
+        # the extrapolation's own (truncation) bias: the same fit, with the same weights, to the exact curve
+        out["truncation_bias"] = fit_quadratic(x, out["exact_finite_a"], [r["eta_err"] for r in runs])["eta"] - th
     else:
         th_r = eta_theory(params, xi=xi_reached)
         out["theory_at_xi_reached"] = th_r
