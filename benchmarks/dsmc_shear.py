@@ -173,7 +173,7 @@ def main(argv=None):
     if a.validate:
         validate(a.particles or 10_000, a.samples, a.seed, a.csv, a.imm_only, a.ihs_only)
         return
-    for n in ((a.particles,) if a.particles else (2000, 10_000)):
+    for n in ((a.particles,) if a.particles else (1000, 2000, 10_000)):
         time_to_accuracy(n, 0.01, a.repeats, a.seed)
     for n in (10_000, 100_000):
         throughput(n, 12 if n == 100_000 else 60, a.seed)

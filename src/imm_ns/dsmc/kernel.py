@@ -299,9 +299,10 @@ def trunc_exp_moments(x, e):
         m = 0.5 - x * (1.0 / 12.0 - x2 * (1.0 / 720.0 - x2 * (1.0 / 30240.0 - x2 * (1.0 / 1209600.0))))
         v = 1.0 / 12.0 - x2 * (1.0 / 240.0 - x2 * (1.0 / 6048.0 - x2 * (1.0 / 172800.0 - x2 * (1.0 / 5322240.0))))
         return m, v
-    e2 = e * e
-    r = e2 / ((1.0 - e) * (1.0 + e))               # 1/expm1(x)
-    ix = 1.0 / x
+    w = (1.0 - e) * (1.0 + e)                       # 1 - e^-x
+    inv = 1.0 / (x * w)                             # one division for both
+    ix = w * inv                                    # 1/x
+    r = e * e * x * inv                             # 1/expm1(x)
     return ix - r, ix * ix - r * (1.0 + r)          # e^x / expm1(x)^2 = r (1 + r)
 
 
