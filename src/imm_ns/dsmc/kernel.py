@@ -369,9 +369,10 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     """Process n_att attempts on the particle state ``s`` (n, d+1) from time t (F = exp(-gamma (t - t_ref))),
     d = len(dims) (see ``dims``).
 
-    ``shear``: omitted or None (the a2 runs; the shear branch is pruned at compile time, so this is the
-    same machine code as before the option existed), or the shear rate a (a float, a separate
-    compilation): uniform shear flow, dV_x/dt = -a V_y between events (``_ou_shear``); ``s`` is then
+    ``shear``: omitted or None (the a2 runs; numba prunes the ``shear is not None`` branches at compile
+    time -- the shear code would not even type with None -- so the a2 compilation performs exactly the
+    operations it did before the option existed: tested by hashes of whole runs), or the shear rate a
+    (a float, a separate compilation): uniform shear flow, dV_x/dt = -a V_y between events (``_ou_shear``); ``s`` is then
     (n, >= d+2) with ``s[p, d+1]`` = t_p (further columns are padding), and every particle is advanced at every attempt even without
     thermostat. The random numbers drawn are the same in both cases (shear draws none).
 
