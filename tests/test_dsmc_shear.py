@@ -241,3 +241,21 @@ def test_imm_eta_agrees_with_5_14():
 def test_shear_run_validates_input():
     with pytest.raises(ValueError):
         ShearRun(SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=1000), 0.0)
+
+
+def test_simulate_quantity_eta_command():
+    """imm-ns simulate --quantity eta (issue 11): JSON with quantity, value, error, theory, xi_reached,
+    collisions, wall_s; IMM value within 4 sigma of (5.14); kappa is refused in one line."""
+    import json
+
+    from click.testing import CliRunner
+
+    from imm_ns.cli import main
+    r = CliRunner().invoke(main, ["simulate", "--quantity", "eta", "--particles", "2000", "--xi", "1",
+                                  "--samples", "1200", "--format", "json"])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.stdout)
+    assert {"quantity", "value", "error", "theory", "xi_reached", "collisions", "wall_s"} <= set(out)
+    assert out["quantity"] == "eta" and abs(out["value"] - out["theory"]) < 4 * out["error"]
+    r = CliRunner().invoke(main, ["simulate", "--quantity", "kappa"])
+    assert r.exit_code == 2 and "--quantity" in r.stderr

@@ -301,7 +301,10 @@ MAX_FORECAST_S = 86_400.0          # --accuracy targets forecast to take longer 
 @click.option("--cache", "cache", default=None, help=CACHE_HELP)
 @click.option("--resim", is_flag=True, help="Ignore a cached result (and any checkpoint).")
 @click.option("--format", "fmt", default="text", show_default=True, help="text or json.")
-def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, scheme, dt, cache, resim, fmt):
+@click.option("--quantity", default="a2", show_default=True, help="a2, or eta (shear viscosity by uniform shear flow "
+              "at a* = 0.1, 0.15, 0.2 extrapolated to 0; docs/dsmc_transport.md; not cached yet).")
+def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, scheme, dt, cache, resim, fmt,
+             quantity):
     """DSMC of the homogeneous driven Boltzmann equation at one point; prints a2 +- error and the theory."""
     import json as _json
 
@@ -329,6 +332,11 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
         model=model, d=p.d, alpha=as_number(alpha, "--alpha"), xi=p.xi, beta=p.beta, q=0.5 if model == "ihs" else p.q,
         particles=as_number(particles, "--particles", integer=True), seed=as_number(seed, "--seed", integer=True),
         scheme=scheme, dt=None if dt is None else as_number(dt, "--dt")))
+    if quantity not in ("a2", "eta"):
+        raise InputError(f"--quantity: unknown or not yet measured quantity {quantity!r}; allowed: a2, eta "
+                         "(kappa, mu, eD: not implemented)")
+    if quantity == "eta":
+        return _simulate_eta(params, acc, ns, fmt)
     from .dsmc import cache as _cache
     rule = stopping_rule(acc, ns)
     hit = None if resim else _cache.load(params, rule, cache)
@@ -395,6 +403,35 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
                f"{t_line}; {r['samples']} samples after a relaxation of "
                f"{r['relaxation_samples']}; tau_int {r['tau_int']:.2f} samples; {r['collisions']:.3e} collisions; "
                f"{r['wall_s']:.1f} s")
+
+
+def _simulate_eta(params, acc, ns, fmt):
+    """``simulate --quantity eta``: eta*_s +- 1 sigma from the uniform-shear-flow DSMC (dsmc/shear.py)."""
+    import json as _json
+
+    from .dsmc import shear
+    if params.scheme != "exact" or params.xi == "threshold" or params.beta == 0:
+        raise InputError("--quantity eta: needs the exact scheme and a drag (beta > 0, a number for --xi); "
+                         "allowed: --scheme exact with beta > 0")
+    if acc is not None:
+        r = shear.eta_to_accuracy(params, rel=acc / shear.eta_theory(params))
+        value, err, th, coll, wall, extra = r["eta"], r["eta_err"], r["theory"], r["collisions"], r["wall_s"], {}
+        xi_reached = None
+    else:
+        r = shear.measure_eta(params, samples=ns or 2000)
+        value, err, th, coll, wall = r["eta"], r["eta_err"], r["theory"], r["collisions"], r["wall_s"]
+        xi_reached = r["xi_reached"]
+        extra = {"a_stars": r["a_stars"], "bias": r["bias"], "T0": r["T0"]}
+    out = {"quantity": "eta", "model": params.model, "d": params.d, "alpha": params.alpha, "value": value,
+           "error": err, "theory": th, "z": (value - th) / err, "xi_reached": xi_reached, "collisions": coll,
+           "wall_s": wall, "cached": False, **extra}
+    if fmt == "json":
+        click.echo(_json.dumps(out, indent=1, sort_keys=True, allow_nan=False))
+        return 0
+    click.echo(f"{params.model.upper()} d={params.d} alpha={params.alpha:g} xi*_s={params.xi}: eta*_s = {value:.5f} "
+               f"+- {err:.1e}   theory ({'5.14' if params.model == 'imm' else 'b1'}) {th:.5f}   difference "
+               f"{(value - th) / err:+.2f} sigma; {coll:.3e} collisions; {wall:.1f} s")
+    return 0
 
 
 @main.command()
