@@ -385,3 +385,30 @@ def test_isolated_runner_bounds_time_and_memory():
     finally:
         cli.main.commands.pop("hog")
         cli.main.commands.pop("spin")
+
+
+def test_stale_temporary_files_of_dead_processes_are_cleaned(tmp_path):
+    """Issue 10 item 9: a killed run leaves .<name>.<pid>.<x>.tmp; the next write of that file removes
+    it (the owner is dead), keeps a live process's, and removes an old PID-less one."""
+    import os
+    import subprocess
+    import time
+
+    from imm_ns.records import atomic_write
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    target = tmp_path / "fig1.csv"
+    stale = tmp_path / f".fig1.csv.{dead.pid}.abc123.tmp"
+    live = tmp_path / f".fig1.csv.{os.getppid()}.def456.tmp"
+    old = tmp_path / ".fig1.csv.ghi789.tmp"
+    young = tmp_path / ".fig1.csv.jkl012.tmp"
+    other = tmp_path / f".fig2.csv.{dead.pid}.abc123.tmp"
+    for f in (stale, live, old, young, other):
+        f.write_text("partial")
+    os.utime(old, (time.time() - 7200, time.time() - 7200))
+    atomic_write(target, "x\n")
+    assert target.read_text() == "x\n"
+    assert not stale.exists() and not old.exists()
+    assert live.exists() and young.exists() and other.exists()
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".fig1.csv.") and p.name.endswith(".tmp")) \
+        == sorted([live.name, young.name])

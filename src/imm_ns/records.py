@@ -42,6 +42,55 @@ def _failed(path, exc):
     return OutputError(f"{path}: cannot write ({exc.strerror or exc})")
 
 
+STALE_UNOWNED_S = 3600.0          # a temporary file of an older version (no PID in its name) this old is stale
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:                  # exists, but not ours to signal
+        return True
+    return True
+
+
+def clean_stale(path):
+    """Remove the temporary files of ``path`` (``.<name>.<pid>.<random>.tmp``) left by processes that
+    no longer run (a SIGKILL between staging and renaming); older nameless-PID ones after an hour.
+    Returns the number removed."""
+    import re
+    import time
+    path = Path(path)
+    pat = re.compile(rf"^\.{re.escape(path.name)}\.(?:(\d+)\.)?[^.]+\.tmp$")
+    removed = 0
+    try:
+        candidates = list(path.parent.glob(f".{path.name}.*.tmp"))
+    except OSError:
+        return 0
+    for f in candidates:
+        m = pat.match(f.name)
+        if not m:
+            continue
+        pid = int(m.group(1)) if m.group(1) else None
+        try:
+            stale = (pid != os.getpid() and not _alive(pid)) if pid is not None else \
+                time.time() - f.stat().st_mtime > STALE_UNOWNED_S
+            if stale:
+                f.unlink()
+                removed += 1
+        except OSError:
+            pass
+    return removed
+
+
+def temp_for(path):
+    """A new temporary file next to ``path``, named for :func:`clean_stale`: (fd, name)."""
+    path = Path(path)
+    clean_stale(path)
+    return tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
+
+
 def write_all(items):
     """Write every ``(path, data)`` of ``items``, all or nothing as far as the file system allows.
 
@@ -67,7 +116,7 @@ def write_all(items):
                                       f"{exc.strerror or exc})") from None
                 made.append(folder)
             try:
-                fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+                fd, tmp = temp_for(path)      # named with our PID: a kill before the rename is cleaned up later
             except OSError as exc:
                 raise _failed(path, exc) from None
             staged.append((tmp, path))

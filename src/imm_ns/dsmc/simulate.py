@@ -327,10 +327,9 @@ class Simulation:
     def _save(self):
         """Write the checkpoint atomically through a temporary file of a unique name (two runs of the
         same point never share one), with a SHA-256 digest of every array."""
-        import tempfile
+        from ..records import temp_for
         arrays = self._arrays()
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.checkpoint.name}.{os.getpid()}.", suffix=".tmp",
-                                   dir=self.checkpoint.parent)
+        fd, tmp = temp_for(self.checkpoint)
         try:
             with os.fdopen(fd, "wb") as fh:
                 np.savez(fh, digest=np.array(self._digest(arrays)), **arrays)
