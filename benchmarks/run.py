@@ -54,7 +54,7 @@ def main():
     exe = [sys.executable, "-m", "imm_ns.cli"]
     rows.append(("`imm-ns table --d 2` (whole process)", wall(exe + ["table", "--d", "2"]), imp, '`python -c "import numpy"`'))
     with tempfile.TemporaryDirectory() as tmp:
-        rows.append(("`imm-ns plot all` (whole process, 6 PNG + CSV)", wall(exe + ["plot", "all", "--out", tmp], 3), imp,
+        rows.append(("`imm-ns plot all` (whole process, 8 PNG + CSV)", wall(exe + ["plot", "all", "--out", tmp], 3), imp,
                      '`python -c "import numpy"`'))
     print("| what | time | baseline | ratio |")
     print("|---|---|---|---|")

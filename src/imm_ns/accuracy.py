@@ -303,9 +303,9 @@ def _plot_numerics(out, num):
                 ax1.axhline(e[0], color=f"C{k}", ls="--", label=lab + " (no tolerance)")
             ax2.loglog(s, e, "o-" if len(s) > 1 else "s", color=f"C{k}")
         ax1.set_xlabel("tolerance")
-        ax1.set_ylabel("error vs 50-digit reference")
+        ax1.set_ylabel("error vs high-precision (mpmath) reference")
         ax2.set_xlabel("time per evaluation (s)")
-        ax2.set_ylabel("error vs 50-digit reference")
+        ax2.set_ylabel("error vs high-precision (mpmath) reference")
         fig.legend(*ax1.get_legend_handles_labels(), loc="outside lower center", ncol=2, fontsize=7)
         fig.savefig(out / "accuracy_numerics.png", dpi=150)
 
