@@ -221,3 +221,9 @@ def test_config_and_command_line_share_the_particle_minimum():
     from imm_ns import scene
     from imm_ns.dsmc import simulate
     assert scene.MIN_PARTICLES == simulate.MIN_PARTICLES
+
+
+def test_simulate_refuses_a_run_that_cannot_finish():
+    """Issue 10 item 4: time estimated before starting; 1e8 samples of N = 1e6 (~1e14 collisions) refused."""
+    one_line_error(run("simulate", "--samples", "1e8", "--particles", "1e6"), "--samples:", "allowed: runs forecast")
+    one_line_error(run("simulate", "--accuracy", "1e-7", "--particles", "1e6"), "--accuracy:", "reachable within")

@@ -178,6 +178,16 @@ OUTPUTS = ("accuracy_dsmc.csv", "accuracy_dsmc.png", "accuracy_numerics.csv", "a
            "accuracy_parallel.csv", "accuracy_fit.json")
 
 
+def seconds_per_collision(model, particles, fits=None):
+    """Measured seconds per (accepted) collision of the exact scheme at the nearest N of the fit, or None."""
+    fits = fits if fits is not None else (json.loads(FIT_FILE.read_text()) if FIT_FILE.is_file() else {})
+    keys = [k for k in fits if k.startswith(model + ",")]
+    if not keys:
+        return None
+    k = min(keys, key=lambda s: abs(math.log(int(s.split(",")[1]) / particles)))
+    return fits[k]["s_per_collision"]
+
+
 def write_outputs(out, runs, num, par, fits):
     out = Path(out)
     lines = ["model,scheme,particles,alpha,samples,collisions,cpu_s,wall_s,a2,a2_err,abs_err,a2_theory"]

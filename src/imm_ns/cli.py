@@ -338,6 +338,15 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
     if quantity == "eta":
         return _simulate_eta(params, acc, ns, fmt)
     from .dsmc import cache as _cache
+    if acc is None and quantity == "a2":       # a sample-count run: refuse what cannot finish in a day
+        from .accuracy import seconds_per_collision
+        spc = seconds_per_collision(model, params.particles)
+        n_samples = ns or 2000
+        if spc and n_samples * params.particles * spc > MAX_FORECAST_S:
+            raise InputError(f"--samples: {n_samples} samples of N = {params.particles} are about "
+                             f"{n_samples * params.particles:.2g} collisions, ~{n_samples * params.particles * spc:.2g} s "
+                             f"on this machine's measured speed; allowed: runs forecast to finish within "
+                             f"{MAX_FORECAST_S:.0f} s (fewer samples or particles)")
     rule = stopping_rule(acc, ns)
     hit = None if resim else _cache.load(params, rule, cache)
     cached = hit is not None
