@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-from .errors import MissingResultError, NoSteadyStateError
+from .errors import InputError, MissingResultError, NoSteadyStateError
 from .ihs import Q_HS
 from .transport import FREE_COOLING, coefficients
 from .variants import variant_name
@@ -59,26 +59,51 @@ def _simulated(scene, sim, cache, resim, workers, scheduler, described, report=N
     for stem, i, k in scene.sim_columns():
         m, d = scene.simulated[k], scene.panels[i].d
         p = scene.params_for(d)
+        default_n = 10_000 if m.quantity == "eta_ratio" else 100_000
         for n, a in enumerate(m.alpha):       # independent streams: seed + index of the point
             jobs.append((stem, a, m, SimParams(model=m.model, d=d, alpha=float(a), xi=p.xi, beta=p.beta,
                                                q=Q_HS if m.model == "ihs" else p.q,
-                                               particles=m.particles or 100_000, seed=m.seed + n)))
+                                               particles=m.particles or default_n, seed=m.seed + n)))
+    out = {}
+
+    def put(stem, a, values):
+        for suffix, v in values.items():
+            col = out.setdefault(stem + suffix, np.full(len(scene.alpha), np.nan))
+            col[int(np.argmin(np.abs(scene.alpha - a)))] = v
+
+    def missing(m, params, a):
+        return MissingResultError(f"{scene.source}: DSMC result for {m.model.upper()} d = {params.d} alpha = {a:g} "
+                                  f"is neither shipped nor in the cache; run imm-ns plot {scene.name}")
     by_rule = {}
     for job in jobs:
-        by_rule.setdefault(json.dumps(stopping_rule(job[2].accuracy)), []).append(job)
-    out = {}
+        if job[2].quantity == "a2":
+            by_rule.setdefault(json.dumps(stopping_rule(job[2].accuracy)), []).append(job)
     for rule, group in by_rule.items():
         results = run_points([j[3] for j in group], json.loads(rule), cache, resim, workers, scheduler,
                              only_cached=(sim == "cache"), report=report)
         for (stem, a, m, params), r in zip(group, results):
             if r is None:
-                raise MissingResultError(f"{scene.source}: DSMC result for {m.model.upper()} d = {params.d} "
-                                         f"alpha = {a:g} is neither shipped nor in the cache; run imm-ns plot "
-                                         + scene.name)
-            for suffix, key in SIM_FIELDS:
-                col = out.setdefault(stem + suffix, np.full(len(scene.alpha), np.nan))
-                col[int(np.argmin(np.abs(scene.alpha - a)))] = r["params"]["particles"] if key == "particles" else r[key]
+                raise missing(m, params, a)
+            put(stem, a, {suffix: r["params"]["particles"] if key == "particles" else r[key]
+                          for suffix, key in SIM_FIELDS})
             described[stem] = {"model": m.model, "quantity": "a2", "d": params.d, "q": params.q,
                                "beta": params.beta, "xi": params.xi, "dsmc": True, "seed": m.seed,
                                "accuracy": m.accuracy, "simulator": r["sim_version"]}
+    eta_jobs = [j for j in jobs if j[2].quantity == "eta_ratio"]
+    if eta_jobs:
+        from .dsmc.shear import cached_eta
+        from .imm import shear_viscosity_elastic
+        for stem, a, m, params in eta_jobs:
+            if params.beta == 0 or params.xi == "threshold":
+                raise InputError(f"{scene.source}: simulated eta_ratio needs a drag: beta > 0 and a number for xi")
+            r = cached_eta(params, folder=cache, resim=resim, only_cached=(sim == "cache"), report=report)
+            if r is None:
+                raise missing(m, params, a)
+            eta0 = float(shear_viscosity_elastic(params.d, float(params.xi)))   # the theory lines' reference
+            put(stem, a, {"": r["eta"] / eta0, "_err": r["eta_err"] / eta0, "_xi_reached": r["xi_reached"],
+                          "_particles": params.particles, "_samples": r["samples"]})
+            described[stem] = {"model": m.model, "quantity": "eta_ratio", "d": params.d, "q": params.q,
+                               "beta": params.beta, "xi": params.xi, "dsmc": True, "seed": m.seed,
+                               "method": "uniform shear flow, a* -> 0 (docs/dsmc_transport.md)",
+                               "simulator": r["sim_version"]}
     return out

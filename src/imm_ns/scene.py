@@ -112,6 +112,7 @@ class Simulated:
     seed: int = 0
     label: str = ""
     style: dict = field(default_factory=dict)
+    quantity: str = "a2"                 # a2, or eta_ratio (uniform-shear-flow DSMC, dsmc/shear.py)
 
 
 @dataclass(frozen=True)
@@ -142,7 +143,7 @@ class Scene:
 
     def sim_columns(self):
         """(stem, panel index, simulated index) of the DSMC columns: stem_{value,err,...}."""
-        return [(f"a2_dsmc_{m.model}_d{p.d}", i, k) for i, p in enumerate(self.panels)
+        return [(f"{m.quantity}_dsmc_{m.model}_d{p.d}", i, k) for i, p in enumerate(self.panels)
                 for k, m in enumerate(self.simulated)]
 
     def columns(self):
@@ -242,6 +243,7 @@ def _pair(value, where, *, kind):
     return (lo, hi)
 
 
+SIM_QUANTITIES = ("a2", "eta_ratio")      # what the DSMC measures: a2, and eta*_s/eta*_s0 by shear flow
 LEGEND_LOCS = ("best", "upper right", "upper left", "lower left", "lower right", "right", "center left",
                "center right", "lower center", "upper center", "center")
 LINESTYLES = ("-", "--", "-.", ":", "solid", "dashed", "dashdot", "dotted", "none", "None", "")
@@ -307,7 +309,10 @@ def _series(raw, where):
 
 
 def _simulated(raw, where):
-    raw = _mapping(raw, where, {"model", "alpha", "accuracy", "particles", "seed", "label", "style"})
+    raw = _mapping(raw, where, {"model", "alpha", "accuracy", "particles", "seed", "label", "style", "quantity"})
+    quantity = raw.get("quantity", "a2")
+    if quantity not in SIM_QUANTITIES:
+        raise InputError(f"{where}.quantity: cannot simulate {_show(quantity)}; allowed: {', '.join(SIM_QUANTITIES)}")
     if "model" not in raw or "alpha" not in raw:
         raise InputError(f"{where}: missing key {'model' if 'model' not in raw else 'alpha'!r}")
     alphas = tuple(as_number(a, f"{where}.alpha") for a in _list(raw["alpha"], f"{where}.alpha", most=MAX_SIM_POINTS))
@@ -328,7 +333,7 @@ def _simulated(raw, where):
         raise InputError(f"{where}.seed: expected an integer in [0, 2**63 - 1], got {seed:g}")
     return Simulated(model=check_model(_str(raw["model"], f"{where}.model"), f"{where}.model"), alpha=alphas, accuracy=acc,
                      particles=n, seed=int(seed), label=_label(raw.get("label", ""), f"{where}.label"),
-                     style=_style(raw.get("style"), f"{where}.style"))
+                     style=_style(raw.get("style"), f"{where}.style"), quantity=quantity)
 
 
 def _inset(raw, where, n_series):

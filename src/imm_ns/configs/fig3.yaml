@@ -11,3 +11,8 @@ series:
   - {model: imm, quantity: eta_ratio, label: "IMM, Eq. (5.14)", style: {color: k, linestyle: "-"}}
   - {model: ihs, quantity: eta_ratio, label: "IHS, Eq. (b1)", style: {color: k, linestyle: "--"}}
 axes: {xlabel: "$\\alpha$", ylabel: "$\\eta^*_\\mathrm{s}/\\eta^*_{\\mathrm{s},0}$"}
+# DSMC symbols (beyond the paper; circles IMM, squares IHS): eta*_s by uniform shear flow at a* = 0.1, 0.15,
+# 0.2, extrapolated to a* -> 0 (docs/dsmc_transport.md), N = 10^4; shipped with imm-ns, else run and cached.
+simulated:
+  - {model: imm, quantity: eta_ratio, alpha: [0.2, 0.4, 0.6, 0.8], particles: 10000, seed: 11, label: "DSMC, IMM"}
+  - {model: ihs, quantity: eta_ratio, alpha: [0.2, 0.4, 0.6, 0.8], particles: 10000, seed: 12, label: "DSMC, IHS"}

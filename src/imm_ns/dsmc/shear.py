@@ -402,3 +402,43 @@ def eta_to_accuracy(params, rel=0.01, a_stars=DEFAULT_A_STARS, step=200, max_sec
     return {"eta": fit["eta"], "eta_err": fit["eta_err"], "theory": th, "z": (fit["eta"] - th) / fit["eta_err"],
             "fit": fit, "samples_per_run": target, "collisions": int(sum(s.collisions for s in sims)),
             "wall_s": wall}
+
+
+def cached_eta(params, samples=3000, a_stars=DEFAULT_A_STARS, folder=None, resim=False, only_cached=False,
+               report=None):
+    """:func:`measure_eta` of one point from the writable cache or the shipped results (checksummed
+    JSON ``eta-<key>.json``), else measured and stored. ``only_cached``: None instead of measuring.
+    Returns a dict with eta, eta_err, theory, z, xi_reached, T0, bias, collisions, wall_s, sim_version."""
+    import json
+    import warnings
+
+    from ..records import atomic_write
+    from . import cache
+    from .simulate import SIM_VERSION
+    key = "eta-" + params.key(quantity="eta", samples=int(samples), a_stars=[float(a) for a in a_stars])
+    mine = cache.cache_dir(folder) / f"{key}.json"
+    for path in ([] if resim else [mine, cache.SHIPPED / mine.name]):
+        if path.is_file():
+            try:
+                entry = json.loads(path.read_text())
+                if entry.get("checksum") != cache.checksum(entry) or entry.get("sim_version") != SIM_VERSION:
+                    raise ValueError("checksum or version mismatch")
+                if entry.get("params") != json.loads(json.dumps(asdict(params), default=str)):
+                    raise ValueError("parameters of another point")
+                return entry
+            except (ValueError, OSError) as exc:
+                warnings.warn(f"{path}: untrustworthy DSMC eta entry ({exc}); ignored", stacklevel=2)
+    if only_cached:
+        return None
+    if report:
+        report(f"DSMC shear: {params.model.upper()} d={params.d} alpha={params.alpha:g} (a* = "
+               f"{', '.join(f'{a:g}' for a in a_stars)}, N = {params.particles})")
+    r = measure_eta(params, a_stars=a_stars, samples=samples)
+    body = {"sim_version": SIM_VERSION, "params": json.loads(json.dumps(asdict(params), default=str)),
+            "samples": int(samples), "a_stars": r["a_stars"], "eta": r["eta"], "eta_err": r["eta_err"],
+            "theory": r["theory"], "z": r["z"], "xi_reached": r["xi_reached"], "T0": r["T0"], "bias": r["bias"],
+            "bias_err": r["bias_err"], "collisions": r["collisions"], "wall_s": r["wall_s"],
+            "runs": [{k: v for k, v in run.items() if isinstance(v, (int, float, str))} for run in r["runs"]]}
+    entry = {**body, "checksum": cache.checksum(body)}
+    atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True, default=str) + "\n")
+    return entry
