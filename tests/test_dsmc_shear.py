@@ -259,3 +259,28 @@ def test_simulate_quantity_eta_command():
     assert out["quantity"] == "eta" and abs(out["value"] - out["theory"]) < 4 * out["error"]
     r = CliRunner().invoke(main, ["simulate", "--quantity", "kappa"])
     assert r.exit_code == 2 and "--quantity" in r.stderr
+
+
+def test_fig3_dsmc_symbols_are_shipped_and_agree_with_the_theory(monkeypatch):
+    """Fig. 3 (issue 11): eta*_s/eta*_s0 measured by shear-flow DSMC at alpha = 0.2 ... 0.8, d = 2, 3, read
+    from the shipped results (never simulated by check); IMM within 3 sigma of (5.14) at every point
+    (exact), and its z's calibrated (mean z^2 < 2.2); IHS reported against (b1)."""
+    import numpy as np
+
+    import imm_ns.dsmc.shear as sh
+    from imm_ns.evaluate import evaluate
+    from imm_ns.scene import load_builtin
+    monkeypatch.setattr(sh, "measure_eta", lambda *a, **k: pytest.fail("simulated"))
+    cols, meta = evaluate(load_builtin("fig3"), sim="cache")
+    zs = []
+    for d in (2, 3):
+        for model in ("imm", "ihs"):
+            y, e = cols[f"eta_ratio_dsmc_{model}_d{d}"], cols[f"eta_ratio_dsmc_{model}_d{d}_err"]
+            th = cols[f"eta_ratio_{model}_d{d}"]
+            k = np.isfinite(y)
+            assert k.sum() == 4 and np.all(e[k] > 0) and np.all(e[k] < 0.01 * y[k])
+            z = (y[k] - th[k]) / e[k]
+            if model == "imm":
+                zs += list(z)
+                assert np.all(np.abs(z) < 3), (d, z)
+    assert np.mean(np.square(zs)) < 2.2, zs

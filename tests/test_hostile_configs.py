@@ -19,7 +19,7 @@ from imm_ns.cli import main
 from imm_ns.errors import InputError, OutputError
 from imm_ns.scene import find_config, load_scene, parse_scene
 
-TEXT = find_config("fig3").read_text()
+TEXT = find_config("fig3").read_text().split("# DSMC symbols")[0]   # theory only: the grid may change
 BASE = yaml.safe_load(TEXT)
 HUGE = "1" + "0" * 400                     # a YAML integer beyond float range
 
@@ -116,14 +116,14 @@ def test_ordinary_aliases_still_work(tmp_path):
 
 
 @pytest.mark.parametrize("extra,needle", [
-    ("extra: &a [*a]\n", "alias *a (line 14) refers to the node that contains it"),
+    ("extra: &a [*a]\n", "alias *a (line {n}) refers to the node that contains it"),
     ("extra: &m {x: *m}\n", "refers to the node that contains it"),
     ("extra: *nowhere\n", "refers to no earlier node"),
 ])
 def test_recursive_or_undefined_alias(tmp_path, extra, needle):
     cfg = tmp_path / "rec.yaml"
     cfg.write_text(TEXT + extra)
-    one_line_error(plot(cfg, tmp_path / "out"), needle)
+    one_line_error(plot(cfg, tmp_path / "out"), needle.format(n=len(TEXT.splitlines()) + 1))
 
 
 def test_repeated_key_found_in_nested_and_aliased_mappings(tmp_path):
