@@ -123,6 +123,9 @@ CKPT = {
     "wrong dtype (digest consistent)": lambda ck: _rewrite(ck, True, st=_get(ck, "st").astype(np.int64)),
     "NaN samples (digest consistent)": lambda ck: _rewrite(ck, True, a2s=_get(ck, "a2s") * np.nan),
     "bad generator state (digest consistent)": lambda ck: _rewrite(ck, True, rng=np.array('{"bit_generator": 1}')),
+    "p_acc zero (digest consistent; review)": lambda ck: _rewrite(ck, True, scalars=_get(ck, "scalars") * [1, 1, 1, 0, 1, 1, 1, 1]),
+    "string samples (digest consistent; review)": lambda ck: _rewrite(ck, True, a2s=_get(ck, "a2s").astype(str),
+                                                                      Ts=_get(ck, "Ts").astype(str)),
 }
 
 

@@ -394,21 +394,24 @@ def test_stale_temporary_files_of_dead_processes_are_cleaned(tmp_path):
     import subprocess
     import time
 
-    from imm_ns.records import atomic_write
+    from imm_ns.records import _host, atomic_write
     dead = subprocess.Popen(["true"])
     dead.wait()
+    h = _host()
     target = tmp_path / "fig1.csv"
-    stale = tmp_path / f".fig1.csv.{dead.pid}.abc123.tmp"
-    live = tmp_path / f".fig1.csv.{os.getppid()}.def456.tmp"
-    old = tmp_path / ".fig1.csv.ghi789.tmp"
-    young = tmp_path / ".fig1.csv.jkl012.tmp"
-    other = tmp_path / f".fig2.csv.{dead.pid}.abc123.tmp"
-    for f in (stale, live, old, young, other):
+    stale = tmp_path / f".fig1.csv.{h}-{dead.pid}.abc12345.tmp"
+    live = tmp_path / f".fig1.csv.{h}-{os.getppid()}.def45678.tmp"
+    elsewhere = tmp_path / f".fig1.csv.otherhost-{dead.pid}.abc12345.tmp"     # a shared folder: not ours to judge
+    huge = tmp_path / ".fig1.csv.99999999999999999999.abc12345.tmp"           # review: once an OverflowError
+    old = tmp_path / ".fig1.csv.ghi78901.tmp"
+    young = tmp_path / ".fig1.csv.jkl01234.tmp"
+    users = tmp_path / ".fig1.csv.backup.tmp"                                  # not of our shape: never touched
+    other = tmp_path / f".fig2.csv.{h}-{dead.pid}.abc12345.tmp"
+    for f in (stale, live, elsewhere, huge, old, young, users, other):
         f.write_text("partial")
-    os.utime(old, (time.time() - 7200, time.time() - 7200))
+    for f in (old, users):
+        os.utime(f, (time.time() - 7200, time.time() - 7200))
     atomic_write(target, "x\n")
     assert target.read_text() == "x\n"
     assert not stale.exists() and not old.exists()
-    assert live.exists() and young.exists() and other.exists()
-    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".fig1.csv.") and p.name.endswith(".tmp")) \
-        == sorted([live.name, young.name])
+    assert all(f.exists() for f in (live, elsewhere, huge, young, users, other))

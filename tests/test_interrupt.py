@@ -116,3 +116,15 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
         time.sleep(0.1)
     assert _procs_with(str(run.cache)) == [], "orphaned workers kept running"
     assert len(run.mtimes()) == 2                           # each saved its checkpoint on the way out
+
+
+def test_a_worker_killed_from_outside_ends_in_one_message(tmp_path):
+    """Review finding: a worker dying (OOM killer, kill -9) broke the pool with a raw traceback."""
+    run = Run(tmp_path)
+    workers = [p for p in _procs_with(str(run.cache)) if p != run.proc.pid]
+    os.kill(workers[0], signal.SIGKILL)
+    run.proc.wait(timeout=30)
+    err = run.err
+    assert run.proc.returncode == 130 and "a DSMC worker process died" in err and "Traceback" not in err, err
+    time.sleep(0.5)
+    assert _procs_with(str(run.cache)) == []

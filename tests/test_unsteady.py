@@ -473,3 +473,17 @@ def test_against_the_independent_rederivation():
             assert np.array_equal(np.isnan(want), np.isnan(got)), (d, q, alpha, theta, k, want, got)
             ok = ~np.isnan(want)
             assert np.all(np.abs(got[ok] - want[ok]) <= 1e-10 * np.abs(want[ok]) + 1e-15), (d, q, alpha, theta, k)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--q", "2000"], "outside the domain of the unsteady solver"),
+    (["--theta", "1e300"], "outside the domain of the unsteady solver"),
+    (["--xi", "1e12"], "allowed: 0 < xi*/xi*_s <= 1e+08"),
+])
+def test_unsteady_domain_is_one_line_errors(args, needle):
+    """Review finding: these were OverflowError tracebacks or silently imprecise numbers."""
+    base = {"--theta": "0.5", "--xi": "1", "--q": "0.5"}
+    base.update(dict(zip(args[::2], args[1::2])))
+    r = CliRunner().invoke(main, ["table", "--model", "imm", "--d", "3", "--alpha", "0.5",
+                                  *[x for kv in base.items() for x in kv]])
+    assert r.exit_code == 2 and needle in r.stderr and "\n" not in r.stderr.strip(), r.stderr

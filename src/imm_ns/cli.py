@@ -341,6 +341,8 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
     if acc is None and quantity == "a2":       # a sample-count run: refuse what cannot finish in a day
         from .accuracy import seconds_per_collision
         spc = seconds_per_collision(model, params.particles)
+        if spc and scheme == "split":      # every step moves all N particles: about 1/dt steps per sample
+            spc *= 1 + 1 / params.dt
         n_samples = ns or 2000
         if spc and n_samples * params.particles * spc > MAX_FORECAST_S:
             raise InputError(f"--samples: {n_samples} samples of N = {params.particles} are about "
@@ -374,7 +376,7 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
                 r = run_point(params, rule, cache, resim, progress=sys.stderr.isatty())
             except KeyboardInterrupt:
                 raise SweepInterrupted(f"interrupted: checkpoint kept in {_cache.cache_dir(cache)}; run the same "
-                                       f"command again to resume") from None
+                                       "command again" + (" without --resim" if resim else "") + " to resume") from None
         if sys.stderr.isatty():
             click.echo("", err=True)
         if "wall_run_s" not in r:          # a concurrent identical run finished it while this one waited
@@ -426,6 +428,9 @@ def _simulate_eta(params, acc, ns, fmt):
         r = shear.eta_to_accuracy(params, rel=acc / shear.eta_theory(params))
         value, err, th, coll, wall, extra = r["eta"], r["eta_err"], r["theory"], r["collisions"], r["wall_s"], {}
         xi_reached = None
+        if err > acc:
+            click.echo(f"imm-ns: warning: stopped at the time limit with error {err:.2g}, above the target {acc:g}",
+                       err=True)
     else:
         r = shear.measure_eta(params, samples=ns or 2000)
         value, err, th, coll, wall = r["eta"], r["eta_err"], r["theory"], r["collisions"], r["wall_s"]

@@ -67,7 +67,7 @@ def check_all(golden, workdir=None, rtol=RTOL, atol=ATOL, cache=None):
             report.checked.append(name)
             gold = Path(golden) / path.name
             if not gold.is_file():
-                report.problems[name] = [f"{gold}: golden file missing (imm-ns check --regenerate writes it)"]
+                report.problems[name] = [f"{gold}: golden file missing (imm-ns check --regenerate --golden DIR writes it)"]
                 continue
             probs = compare(path.name, read_csv(gold)[0], read_csv(path)[0], rtol=rtol, atol=atol)
             if probs:

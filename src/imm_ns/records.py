@@ -50,32 +50,42 @@ def _alive(pid):
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
-    except OSError:                  # exists, but not ours to signal
+    except (OSError, OverflowError, ValueError):     # exists but not ours, or not a PID at all: keep it
         return True
     return True
 
 
+def _host():
+    """This machine's tag in temporary-file names: the host name's letters, digits and '-'."""
+    import re
+    import socket
+    return re.sub(r"[^A-Za-z0-9-]", "", socket.gethostname())[:40] or "host"
+
+
 def clean_stale(path):
-    """Remove the temporary files of ``path`` (``.<name>.<pid>.<random>.tmp``) left by processes that
-    no longer run (a SIGKILL between staging and renaming); older nameless-PID ones after an hour.
+    """Remove the temporary files of ``path`` (``.<name>.<host>-<pid>.<random>.tmp``) left by processes
+    of this host that no longer run (a SIGKILL between staging and renaming). Files of other hosts
+    (a shared folder) and anything not of that exact shape are left alone, except this package's
+    older PID-less temporaries (``.<name>.<8 random characters>.tmp``) over an hour old.
     Returns the number removed."""
     import re
     import time
     path = Path(path)
-    pat = re.compile(rf"^\.{re.escape(path.name)}\.(?:(\d+)\.)?[^.]+\.tmp$")
+    host = _host()
+    ours = re.compile(rf"^\.{re.escape(path.name)}\.([A-Za-z0-9-]+)-(\d{{1,10}})\.[a-z0-9_]{{8}}\.tmp$")
+    legacy = re.compile(rf"^\.{re.escape(path.name)}\.[a-z0-9_]{{8}}\.tmp$")
     removed = 0
     try:
         candidates = list(path.parent.glob(f".{path.name}.*.tmp"))
     except OSError:
         return 0
     for f in candidates:
-        m = pat.match(f.name)
-        if not m:
-            continue
-        pid = int(m.group(1)) if m.group(1) else None
         try:
-            stale = (pid != os.getpid() and not _alive(pid)) if pid is not None else \
-                time.time() - f.stat().st_mtime > STALE_UNOWNED_S
+            m = ours.match(f.name)
+            if m:
+                stale = m.group(1) == host and int(m.group(2)) != os.getpid() and not _alive(int(m.group(2)))
+            else:
+                stale = bool(legacy.match(f.name)) and time.time() - f.stat().st_mtime > STALE_UNOWNED_S
             if stale:
                 f.unlink()
                 removed += 1
@@ -88,7 +98,7 @@ def temp_for(path):
     """A new temporary file next to ``path``, named for :func:`clean_stale`: (fd, name)."""
     path = Path(path)
     clean_stale(path)
-    return tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent)
+    return tempfile.mkstemp(prefix=f".{path.name}.{_host()}-{os.getpid()}.", suffix=".tmp", dir=path.parent)
 
 
 def write_all(items):

@@ -25,6 +25,9 @@ from . import unsteady_equations as eq
 from .errors import InputError
 
 NAMES = eq.NAMES
+THETA_MAX = 1e3
+RATIO_MAX = 1e8                  # xi*/xi*_s solved above; beyond, a2 = a2_s + v loses its relative precision
+                                 # (below xi*_s every ratio down to 1e-30 is tested against the free-cooling limit)
 
 
 def _check(d, q, alpha, theta):
@@ -44,6 +47,10 @@ def _check(d, q, alpha, theta):
     if alpha == 1 and theta == 0:
         raise InputError("theta: alpha = 1 with theta = 0 has no steady state (the gas heats for ever, xi*_s = 0); "
                          "allowed: theta > 0 when alpha = 1")
+    from .state import D_MAX, Q_MAX
+    if d > D_MAX or q > Q_MAX or theta > THETA_MAX:
+        raise InputError(f"d = {d}, q = {q:g}, theta = {theta:g}: outside the domain of the unsteady solver "
+                         f"(docs/unsteady.md); allowed: d <= {D_MAX}, q <= {Q_MAX:g}, theta <= {THETA_MAX:g}")
     return d, q, alpha, theta
 
 
@@ -228,7 +235,16 @@ def normal_solution(xi, d, q, alpha, theta, *, tol=1e-12):
     bad = flat[~(np.isfinite(flat) & (flat > 0))]
     if bad.size:
         raise InputError(f"xi: expected numbers > 0, got {float(bad[0]):g}; allowed: finite xi* > 0")
-    m = eq.make_model(d, q, alpha, theta)
+    try:
+        m = eq.make_model(d, q, alpha, theta)
+    except OverflowError:
+        raise InputError(f"theta = {theta:g}, q = {q:g}: xi*_s overflows; allowed: a smaller theta or q") from None
+    ratio = flat / m.xi_s
+    out_of = flat[ratio > RATIO_MAX]
+    if out_of.size:
+        raise InputError(f"xi: {float(out_of[0]):g} is {float(out_of[0]) / m.xi_s:.3g} xi*_s (xi*_s = {m.xi_s:.6g}); "
+                         f"allowed: 0 < xi*/xi*_s <= {RATIO_MAX:g} (beyond, the normal solution, which decays as "
+                         "powers of 1/xi*, loses its relative precision)")
     val = validity(m)
     x = flat / m.xi_s - 1
     out = {k: np.full(flat.size, np.nan) for k in NAMES}

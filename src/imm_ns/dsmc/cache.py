@@ -101,10 +101,12 @@ def paths(params, stopping, folder=None):
 
 def _read(path, params, stopping):
     """A validated entry from ``path``, or None (missing, or corrupt: warned about and moved aside)."""
+    seen = None
     try:
         if not path.is_file():
             return None
-        if path.stat().st_size > MAX_ENTRY_BYTES:
+        seen = path.stat()
+        if seen.st_size > MAX_ENTRY_BYTES:
             raise CorruptEntry(f"larger than {MAX_ENTRY_BYTES} bytes")
         try:
             entry = json.loads(path.read_bytes().decode("utf-8"))
@@ -117,6 +119,9 @@ def _read(path, params, stopping):
         try:
             if path.parent.resolve() == SHIPPED.resolve():
                 raise OSError("shipped results are read-only")
+            now = path.stat()
+            if seen is not None and (now.st_ino, now.st_dev) != (seen.st_ino, seen.st_dev):
+                return _read(path, params, stopping)        # replaced meanwhile (a concurrent store): reread
             os.replace(path, aside)
             what = f"moved aside to {aside.name}; it will be recomputed"
         except OSError:
@@ -174,15 +179,28 @@ def point_lock(params, stopping, folder=None, on_wait=None):
     except ImportError:                 # not POSIX: no lock
         yield
         return
+    from .simulate import Interrupted, stop_requested
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_suffix(".lock"), "a+") as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            if on_wait:
-                on_wait()
-            fcntl.flock(fh, fcntl.LOCK_EX)
+        locked, told = True, False
+        while True:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if on_wait and not told:
+                    on_wait()
+                    told = True
+                if stop_requested():          # Ctrl-C while waiting: stop without having simulated
+                    raise Interrupted("stopped while waiting for another run of the same point")
+                time.sleep(0.2)
+            except OSError as exc:            # no locking on this file system (some NFS, CIFS, FUSE)
+                warnings.warn(f"{path.parent}: cannot lock DSMC points ({exc.strerror or exc}); two identical runs "
+                              "at once may both simulate", stacklevel=3)
+                locked = False
+                break
         try:
             yield
         finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+            if locked:
+                fcntl.flock(fh, fcntl.LOCK_UN)

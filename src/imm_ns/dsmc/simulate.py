@@ -360,11 +360,17 @@ class Simulation:
         if arrays["st"].dtype != np.uint64 or arrays["s"].dtype != np.float64:
             raise CorruptEntry("wrong dtype")
         a2s, Ts = arrays["a2s"], arrays["Ts"]
+        if a2s.dtype != np.float64 or Ts.dtype != np.float64 or arrays["scalars"].dtype != np.float64:
+            raise CorruptEntry("wrong dtype of the sample series")
         if a2s.ndim != 1 or a2s.shape != Ts.shape:
             raise CorruptEntry("sample series of different lengths")
         if not (np.all(np.isfinite(arrays["s"])) and np.all(np.isfinite(a2s)) and np.all(np.isfinite(Ts))
                 and np.all(np.isfinite(arrays["scalars"])) and np.all(Ts > 0)):
             raise CorruptEntry("non-finite or non-positive values")
+        t, F, gmax, p_acc, coll, att, exc, wall = arrays["scalars"]
+        if not (t >= 0 and F > 0 and gmax > 0 and 0 < p_acc <= 1 and coll >= 0 and att >= coll and exc >= 0
+                and wall >= 0):
+            raise CorruptEntry("counters or clocks out of range")
         try:
             rng = np.random.Generator(np.random.PCG64())
             rng.bit_generator.state = json.loads(str(arrays["rng"]))

@@ -91,10 +91,12 @@ def graceful_interrupt():
 
     clear_stop()
     old = signal.signal(signal.SIGINT, handler)
+    old_term = signal.signal(signal.SIGTERM, handler)     # timeout(1), batch schedulers: the same clean stop
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, old)
+        signal.signal(signal.SIGTERM, old_term)
         clear_stop()
 
 
@@ -121,13 +123,22 @@ def _worker_init(parent):
             libc.prctl(1, signal.SIGTERM)                   # PR_SET_PDEATHSIG
         except (OSError, AttributeError):
             pass
-    if os.getppid() != parent:                          # the parent died before prctl took effect
+    def parent_alive():
+        try:
+            os.kill(parent, 0)
+        except ProcessLookupError:
+            return False
+        except OSError:
+            return True
+        return os.getppid() != 1            # reparented to init: the parent died
+
+    if not parent_alive():                  # the parent died before prctl took effect
         os._exit(1)
 
-    def watchdog():                                     # portable fallback: poll the parent
+    def watchdog():                         # portable fallback: poll the parent
         while True:
             time.sleep(1.0)
-            if os.getppid() != parent:
+            if not parent_alive():
                 os.kill(os.getpid(), signal.SIGTERM)
                 return
     threading.Thread(target=watchdog, daemon=True).start()
@@ -144,7 +155,13 @@ def _worker_run(params, stopping, folder, resim):
         _BUSY = False
 
 
-def _stop_pool(pool, futures):
+def _grace(points):
+    """Seconds the workers get to finish a chunk and write a checkpoint: more for large N (measured:
+    a chunk plus a save take ~0.4 s at N = 2e6, ~4 s at 2e7 on a local disk)."""
+    return STOP_GRACE_S + 5e-7 * max((p.particles for p in points), default=0)
+
+
+def _stop_pool(pool, futures, grace=STOP_GRACE_S):
     """Cancel what has not started, then SIGTERM every worker: each running simulation saves its
     checkpoint after its current chunk and the worker exits; stragglers are killed after
     STOP_GRACE_S. (Cancelling through ``shutdown`` first lets the executor drop the cancelled items,
@@ -159,7 +176,7 @@ def _stop_pool(pool, futures):
             os.kill(p.pid, signal.SIGTERM)
         except (ProcessLookupError, OSError):
             pass
-    deadline = time.monotonic() + STOP_GRACE_S
+    deadline = time.monotonic() + grace
     for p in procs:
         p.join(max(0.0, deadline - time.monotonic()))
     for p in procs:
@@ -229,8 +246,12 @@ def run_points(points, stopping, folder=None, resim=False, workers=None, schedul
 
 
 def _run_pool(points, todo, stopping, folder, resim, workers, finished):
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),))
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, ProcessPoolExecutor, wait
+    # fork where it exists: the workers' parent is then this process (forkserver, the default from
+    # Python 3.14 on Linux, would make the forkserver their parent and break the parent-death check)
+    ctx = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init, initargs=(os.getpid(),), mp_context=ctx)
     futs = {pool.submit(_worker_run, points[k], stopping, folder, resim): k for k in todo}
     try:
         pending = set(futs)
@@ -240,8 +261,13 @@ def _run_pool(points, todo, stopping, folder, resim, workers, finished):
                 finished(futs[f], f.result())
             if stop_requested():
                 raise Interrupted
+    except BrokenExecutor:
+        _stop_pool(pool, futs, _grace(points))
+        raise SweepInterrupted(f"a DSMC worker process died (killed, or out of memory); the checkpoints of the "
+                               f"unfinished points are kept in {cache.cache_dir(folder)}; run the same command "
+                               "again to resume") from None
     except BaseException:
-        _stop_pool(pool, futs)
+        _stop_pool(pool, futs, _grace(points))
         raise
     pool.shutdown(wait=True)
 

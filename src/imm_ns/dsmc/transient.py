@@ -82,10 +82,15 @@ def cached_replicas(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end=20.0
         if path.is_file():
             try:
                 entry = json.loads(path.read_text())
-                if entry.get("checksum") != cache.checksum(entry) or entry.get("sim_version") != SIM_VERSION:
-                    raise ValueError("checksum or version mismatch")
+                if not isinstance(entry, dict) or entry.get("checksum") != cache.checksum(entry) \
+                        or entry.get("sim_version") != SIM_VERSION:
+                    raise ValueError("not an entry, or checksum or version mismatch")
+                want = {"d": d, "q": q, "alpha": alpha, "T0": T0, "replicas": replicas, "particles": particles,
+                        "seed": seed, "t_end": t_end}
+                if any(entry.get(k) != v for k, v in want.items()) or not math.isclose(entry.get("xi_s", -1), xi_s):
+                    raise ValueError("parameters of another transient")
                 return entry
-            except (ValueError, OSError) as exc:
+            except (ValueError, OSError, RecursionError) as exc:
                 warnings.warn(f"{path}: untrustworthy DSMC transient ({exc}); ignored", stacklevel=2)
     if only_cached:
         return None
