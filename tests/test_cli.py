@@ -53,7 +53,7 @@ def test_plot_all(tmp_path):
 def test_plot_custom_config(tmp_path):
     cfg = tmp_path / "mine.yaml"
     cfg.write_text(find_config("fig3").read_text().replace("figure: fig3", "figure: mine").replace("xi: 1.0", "xi: 2.5"))
-    r = run("plot", "--config", str(cfg), "--out", str(tmp_path / "o"), "--no-png")
+    r = run("plot", "--config", str(cfg), "--out", str(tmp_path / "o"), "--no-png", "--no-sim")
     assert r.exit_code == 0, r.output
     cols, meta = read_csv(tmp_path / "o" / "mine.csv")
     assert meta["columns"]["eta_ratio_imm_d2"]["xi"] == 2.5
