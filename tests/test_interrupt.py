@@ -128,3 +128,40 @@ def test_a_worker_killed_from_outside_ends_in_one_message(tmp_path):
     assert run.proc.returncode == 130 and "a DSMC worker process died" in err and "Traceback" not in err, err
     time.sleep(0.5)
     assert _procs_with(str(run.cache)) == []
+
+
+DASK_SWEEP = r'''
+import sys
+from dask.distributed import LocalCluster
+from imm_ns.dsmc.simulate import SimParams
+from imm_ns.dsmc.sweep import run_points, stopping_rule
+from imm_ns.errors import SweepInterrupted
+pts = [SimParams("imm", 3, a, 0.62, particles=20000, seed=5) for a in (0.2, 0.4)]
+with LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None) as cl:
+    try:
+        run_points(pts, stopping_rule(accuracy=1e-6), sys.argv[1], scheduler=cl.scheduler_address, report=print)
+    except SweepInterrupted as e:
+        print("INTERRUPTED", e, flush=True)
+'''
+
+
+def test_ctrl_c_stops_a_dask_sweep(tmp_path):
+    """Review finding: on Dask the first Ctrl-C waited for a point to finish and running tasks went on.
+    Now the workers are told to stop (their simulations checkpoint) and the call returns at once."""
+    pytest.importorskip("dask.distributed")
+    cache = tmp_path / "cache"
+    env = {**os.environ, "IMM_NS_CHECKPOINT_EVERY": "5"}
+    proc = subprocess.Popen([sys.executable, "-c", DASK_SWEEP, str(cache)], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True, env=env)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(cache.glob("*.ckpt.npz"))) < 2:
+        time.sleep(0.1)
+    assert len(list(cache.glob("*.ckpt.npz"))) == 2
+    before = {p.name: p.stat().st_mtime_ns for p in cache.glob("*.ckpt.npz")}
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert time.monotonic() - t0 < 5 and "INTERRUPTED" in out and "to resume" in out, out
+    time.sleep(2)
+    after = {p.name: p.stat().st_mtime_ns for p in cache.glob("*.ckpt.npz")}
+    assert set(after) == set(before) and not list(cache.glob("*.json"))

@@ -273,16 +273,28 @@ def _run_pool(points, todo, stopping, folder, resim, workers, finished):
 
 
 def _run_dask(points, todo, stopping, folder, resim, scheduler, finished):
-    from dask.distributed import Client, as_completed
+    """The same on a dask.distributed cluster. On Ctrl-C the workers are told to stop
+    (:func:`request_stop` runs on each: their simulations checkpoint after the current chunk) and
+    the remaining tasks are cancelled."""
+    from dask.distributed import Client, wait as dwait
     with Client(scheduler) as client:
         futs = client.map(run_point, [points[k] for k in todo], stopping=stopping, folder=folder, resim=resim,
                           pure=False)
         index = {f.key: k for f, k in zip(futs, todo)}
+        pending = set(futs)
         try:
-            for f in as_completed(futs):
-                finished(index[f.key], f.result())
+            while pending:
+                try:
+                    done, pending = dwait(list(pending), timeout=0.2, return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    done = set()
+                for f in done:
+                    finished(index[f.key], f.result())
                 if stop_requested():
                     raise Interrupted
         except BaseException:
-            client.cancel(futs)
+            try:
+                client.run(request_stop)
+            finally:
+                client.cancel(futs)
             raise
