@@ -167,3 +167,14 @@ def test_concurrent_identical_runs(tmp_path):
     assert "cannot write" not in err and "Traceback" not in err
     assert "holds its lock; waiting" in err               # the second waited for the first, then reused it
     assert len(list(tmp_path.glob("*.json"))) == 1 and not list(tmp_path.glob("*.tmp"))
+
+
+@pytest.mark.parametrize("text", ["[]", "{", '{"checksum": "x"}'])
+def test_corrupt_transient_and_shear_entries_are_ignored(tmp_path, text):
+    """Review finding: a non-object transient entry crashed plot fig7. Now: one warning, not used."""
+    from imm_ns.dsmc.cache import read_checked
+    (tmp_path / "transient-x.json").write_text(text)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        assert read_checked("transient-x.json", {"d": 3}, tmp_path) is None
+    assert len(w) == 1 and "untrustworthy" in str(w[0].message)

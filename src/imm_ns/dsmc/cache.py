@@ -152,6 +152,35 @@ def where(params, stopping, folder=None):
     return "shipped" if (SHIPPED / path.name).is_file() else None
 
 
+def read_checked(name, want, folder=None, resim=False, what="DSMC entry"):
+    """A checksummed JSON entry ``name`` from the writable cache, else the shipped results, whose
+    fields equal ``want`` (floats to 1e-12 relative) and whose simulator version is this one; None if
+    there is none (a bad one is reported in one warning and ignored). Used for the transient and
+    shear-flow results, whose payloads differ from a steady a2 run's."""
+    from .simulate import SIM_VERSION
+    if resim:
+        return None
+    for path in (cache_dir(folder) / name, SHIPPED / name):
+        if not path.is_file():
+            continue
+        try:
+            entry = json.loads(path.read_bytes().decode("utf-8"))
+            if not isinstance(entry, dict) or entry.get("checksum") != checksum(entry):
+                raise ValueError("not an entry, or checksum mismatch")
+            if entry.get("sim_version") != SIM_VERSION:
+                raise ValueError(f"simulator version {entry.get('sim_version')!r}, expected {SIM_VERSION!r}")
+            for k, v in want.items():
+                got = entry.get(k)
+                same = (math.isclose(got, v, rel_tol=1e-12) if isinstance(v, float) and isinstance(got, (int, float))
+                        else got == v)
+                if not same:
+                    raise ValueError(f"its {k} is not that of the requested point")
+            return entry
+        except (ValueError, OSError, RecursionError, UnicodeDecodeError) as exc:
+            warnings.warn(f"{path}: untrustworthy {what} ({exc}); ignored", stacklevel=3)
+    return None
+
+
 def entry(result, stopping):
     """The JSON object stored for a result: the result, its stopping rule and their checksum."""
     body = json.loads(json.dumps({**result, "stopping": stopping}, default=str))

@@ -410,24 +410,16 @@ def cached_eta(params, samples=3000, a_stars=DEFAULT_A_STARS, folder=None, resim
     JSON ``eta-<key>.json``), else measured and stored. ``only_cached``: None instead of measuring.
     Returns a dict with eta, eta_err, theory, z, xi_reached, T0, bias, collisions, wall_s, sim_version."""
     import json
-    import warnings
 
     from ..records import atomic_write
     from . import cache
     from .simulate import SIM_VERSION
     key = "eta-" + params.key(quantity="eta", samples=int(samples), a_stars=[float(a) for a in a_stars])
     mine = cache.cache_dir(folder) / f"{key}.json"
-    for path in ([] if resim else [mine, cache.SHIPPED / mine.name]):
-        if path.is_file():
-            try:
-                entry = json.loads(path.read_text())
-                if entry.get("checksum") != cache.checksum(entry) or entry.get("sim_version") != SIM_VERSION:
-                    raise ValueError("checksum or version mismatch")
-                if entry.get("params") != json.loads(json.dumps(asdict(params), default=str)):
-                    raise ValueError("parameters of another point")
-                return entry
-            except (ValueError, OSError) as exc:
-                warnings.warn(f"{path}: untrustworthy DSMC eta entry ({exc}); ignored", stacklevel=2)
+    hit = cache.read_checked(mine.name, {"params": json.loads(json.dumps(asdict(params), default=str)),
+                                         "samples": int(samples)}, folder, resim, what="DSMC shear-flow entry")
+    if hit is not None:
+        return hit
     if only_cached:
         return None
     if report:

@@ -71,27 +71,17 @@ def cached_replicas(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end=20.0
     ``only_cached``: None instead of simulating."""
     import json
     import time
-    import warnings
 
     from ..records import atomic_write
     from . import cache
     from .simulate import SIM_VERSION
     name = _key(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end) + ".json"
     mine = cache.cache_dir(folder) / name
-    for path in ([] if resim else [mine, cache.SHIPPED / name]):
-        if path.is_file():
-            try:
-                entry = json.loads(path.read_text())
-                if not isinstance(entry, dict) or entry.get("checksum") != cache.checksum(entry) \
-                        or entry.get("sim_version") != SIM_VERSION:
-                    raise ValueError("not an entry, or checksum or version mismatch")
-                want = {"d": d, "q": q, "alpha": alpha, "T0": T0, "replicas": replicas, "particles": particles,
-                        "seed": seed, "t_end": t_end}
-                if any(entry.get(k) != v for k, v in want.items()) or not math.isclose(entry.get("xi_s", -1), xi_s):
-                    raise ValueError("parameters of another transient")
-                return entry
-            except (ValueError, OSError, RecursionError) as exc:
-                warnings.warn(f"{path}: untrustworthy DSMC transient ({exc}); ignored", stacklevel=2)
+    hit = cache.read_checked(name, {"d": d, "q": q, "alpha": alpha, "xi_s": xi_s, "T0": T0, "replicas": replicas,
+                                    "particles": particles, "seed": seed, "t_end": t_end},
+                             folder, resim, what="DSMC transient")
+    if hit is not None:
+        return hit
     if only_cached:
         return None
     if report:
