@@ -165,3 +165,25 @@ def test_ctrl_c_stops_a_dask_sweep(tmp_path):
     time.sleep(2)
     after = {p.name: p.stat().st_mtime_ns for p in cache.glob("*.ckpt.npz")}
     assert set(after) == set(before) and not list(cache.glob("*.json"))
+
+
+def test_interrupted_resim_then_plain_rerun_resumes_not_the_old_result(tmp_path):
+    """Review finding: after an interrupted --resim sweep, the plain rerun returned the old cached
+    results of the unfinished points. The old result is now set aside when its point is rerun."""
+    from imm_ns.dsmc import cache
+    from imm_ns.dsmc.simulate import SimParams
+    from imm_ns.dsmc.sweep import run_point, stopping_rule
+    p = SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=4)
+    rule = stopping_rule(samples=1100)
+    run_point(p, rule, tmp_path)
+    path, _ = cache.paths(p, rule, tmp_path)
+    assert path.exists()
+    from imm_ns.dsmc import simulate
+    simulate.request_stop()                  # as if Ctrl-C came during the --resim rerun of this point
+    try:
+        with pytest.raises(simulate.Interrupted):
+            run_point(p, rule, tmp_path, resim=True)
+    finally:
+        simulate.clear_stop()
+    assert not path.exists() and path.with_name(path.name + ".before-resim").exists()
+    assert cache.load(p, rule, tmp_path) is None           # the plain rerun will resume, not reuse

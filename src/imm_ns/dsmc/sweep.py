@@ -50,8 +50,11 @@ def run_point(params, stopping, folder=None, resim=False, progress=False):
             if hit is not None:
                 return hit
         path, ckpt = cache.paths(params, stopping, folder)
-        if resim and ckpt.exists():
-            ckpt.unlink()
+        if resim:                       # the old result goes now: an interrupted --resim rerun without --resim
+            if ckpt.exists():           # resumes this point instead of returning the result it was to replace
+                ckpt.unlink()
+            if path.exists():
+                os.replace(path, path.with_name(path.name + ".before-resim"))
         ckpt.parent.mkdir(parents=True, exist_ok=True)
         sim = Simulation(params, checkpoint=ckpt)
         if progress and sim.resumed_from:
