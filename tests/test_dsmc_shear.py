@@ -259,6 +259,10 @@ def test_simulate_quantity_eta_command():
     assert out["quantity"] == "eta" and abs(out["value"] - out["theory"]) < 4 * out["error"]
     r = CliRunner().invoke(main, ["simulate", "--quantity", "kappa"])
     assert r.exit_code == 2 and "--quantity" in r.stderr
+    again = CliRunner().invoke(main, ["simulate", "--quantity", "eta", "--particles", "2000", "--xi", "1",
+                                      "--samples", "1200", "--format", "json"])
+    assert json.loads(again.stdout)["cached"] is True and json.loads(again.stdout)["value"] == out["value"]
+    assert out["cached"] is False and "cached result" in again.stderr
 
 
 def test_fig3_dsmc_symbols_are_shipped_and_agree_with_the_theory(monkeypatch):

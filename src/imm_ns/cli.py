@@ -336,7 +336,7 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
         raise InputError(f"--quantity: unknown or not yet measured quantity {quantity!r}; allowed: a2, eta "
                          "(kappa, mu, eD: not implemented)")
     if quantity == "eta":
-        return _simulate_eta(params, acc, ns, fmt)
+        return _simulate_eta(params, acc, ns, fmt, cache, resim)
     from .dsmc import cache as _cache
     if acc is None and quantity == "a2":       # a sample-count run: refuse what cannot finish in a day
         from .accuracy import seconds_per_collision
@@ -416,7 +416,7 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
                f"{r['wall_s']:.1f} s")
 
 
-def _simulate_eta(params, acc, ns, fmt):
+def _simulate_eta(params, acc, ns, fmt, cache=None, resim=False):
     """``simulate --quantity eta``: eta*_s +- 1 sigma from the uniform-shear-flow DSMC (dsmc/shear.py)."""
     import json as _json
 
@@ -431,14 +431,18 @@ def _simulate_eta(params, acc, ns, fmt):
         if err > acc:
             click.echo(f"imm-ns: warning: stopped at the time limit with error {err:.2g}, above the target {acc:g}",
                        err=True)
-    else:
-        r = shear.measure_eta(params, samples=ns or 2000)
+        cached = False
+    else:                              # a sample count: cached like a2 (--cache, --resim; shipped results too)
+        r = shear.cached_eta(params, samples=ns or 3000, folder=cache, resim=resim)
+        cached = r["cached"]
+        if cached:
+            click.echo("(cached result: the wall time shown is the original run's; --resim reruns)", err=True)
         value, err, th, coll, wall = r["eta"], r["eta_err"], r["theory"], r["collisions"], r["wall_s"]
         xi_reached = r["xi_reached"]
         extra = {"a_stars": r["a_stars"], "bias": r["bias"], "T0": r["T0"]}
     out = {"quantity": "eta", "model": params.model, "d": params.d, "alpha": params.alpha, "value": value,
            "error": err, "theory": th, "z": (value - th) / err, "xi_reached": xi_reached, "collisions": coll,
-           "wall_s": wall, "cached": False, **extra}
+           "wall_s": wall, "cached": cached, **extra}
     if fmt == "json":
         click.echo(_json.dumps(out, indent=1, sort_keys=True, allow_nan=False))
         return 0

@@ -408,7 +408,8 @@ def cached_eta(params, samples=3000, a_stars=DEFAULT_A_STARS, folder=None, resim
                report=None):
     """:func:`measure_eta` of one point from the writable cache or the shipped results (checksummed
     JSON ``eta-<key>.json``), else measured and stored. ``only_cached``: None instead of measuring.
-    Returns a dict with eta, eta_err, theory, z, xi_reached, T0, bias, collisions, wall_s, sim_version."""
+    Returns a dict with eta, eta_err, theory, z, xi_reached, T0, bias, collisions, wall_s, sim_version and
+    ``cached`` (whether it was read, not measured; not stored)."""
     import json
 
     from ..records import atomic_write
@@ -419,7 +420,7 @@ def cached_eta(params, samples=3000, a_stars=DEFAULT_A_STARS, folder=None, resim
     hit = cache.read_checked(mine.name, {"params": json.loads(json.dumps(asdict(params), default=str)),
                                          "samples": int(samples)}, folder, resim, what="DSMC shear-flow entry")
     if hit is not None:
-        return hit
+        return {**hit, "cached": True}
     if only_cached:
         return None
     if report:
@@ -433,4 +434,4 @@ def cached_eta(params, samples=3000, a_stars=DEFAULT_A_STARS, folder=None, resim
             "runs": [{k: v for k, v in run.items() if isinstance(v, (int, float, str))} for run in r["runs"]]}
     entry = {**body, "checksum": cache.checksum(body)}
     atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True, default=str) + "\n")
-    return entry
+    return {**entry, "cached": False}
