@@ -302,7 +302,7 @@ MAX_FORECAST_S = 86_400.0          # --accuracy targets forecast to take longer 
 @click.option("--resim", is_flag=True, help="Ignore a cached result (and any checkpoint).")
 @click.option("--format", "fmt", default="text", show_default=True, help="text or json.")
 @click.option("--quantity", default="a2", show_default=True, help="a2, or eta (shear viscosity by uniform shear flow "
-              "at a* = 0.1, 0.15, 0.2 extrapolated to 0; docs/dsmc_transport.md; not cached yet).")
+              "at a* = 0.1, 0.15, 0.2 extrapolated to 0; docs/dsmc_transport.md; cached like a2).")
 def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, scheme, dt, cache, resim, fmt,
              quantity):
     """DSMC of the homogeneous driven Boltzmann equation at one point; prints a2 +- error and the theory."""
