@@ -31,14 +31,14 @@ import time
 from dataclasses import asdict, replace
 
 import numpy as np
-from numba import carray, njit
+from numba import njit
 
 from .. import imm
 from ..transport import coefficients
 from . import kernel
 from .rng import seed_state
-from .simulate import (BATCHES, MIN_BATCH, MIN_TAIL, SimParams, check_sim_params, collision_frequency, mser5,
-                       solid_angle, tau_int, theory, thermostat)
+from .simulate import (BATCHES, MIN_TAIL, attempt_schedule, check_sim_params,
+                       collision_frequency, count_chunk, mser5, tau_int, theory, thermostat)
 
 SHEAR_VERSION = "1"
 DEFAULT_A_STARS = (0.1, 0.15, 0.2)
@@ -96,17 +96,7 @@ def conditional_stress(s, dims, t, F, gamma, xi2, a):
     are rebased to t (G_p *= F, the caller continues with F = 1). Returns (T, Pxy, Pxx, Pyy) per particle."""
     n = s.shape[0]
     d = len(dims)
-    mean = carray(kernel._stack(dims, 1, np.float64), d)
-    for c in range(d):
-        mean[c] = 0.0
-    for p in range(n):
-        for c in range(d):
-            mean[c] += s[p, c]
-    for c in range(d):
-        mean[c] /= n
-    for p in range(n):
-        for c in range(d):
-            s[p, c] -= mean[c]
+    kernel._remove_mean(s, dims)                 # the a2 estimator's own mean removal
     cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
     sxy = 0.0
     sxx = 0.0
@@ -212,25 +202,12 @@ class ShearRun:
         conditional_stress(s, self.dims, 0.0, 1.0, self.gamma, self.xi2, self.a)
 
     def _chunk(self):
-        p, n, d = self.p, self.p.particles, self.p.d
+        p = self.p
         T = self.Ts[-1] if self.Ts else 1.0
-        if p.model == "imm":
-            rate = n * collision_frequency("imm", d, p.q, T) / 2
-            k = n
-        else:
-            self.gmax = max(5.0 * math.sqrt(2.0 * T), self.gmax if self.exceed else 0.0)
-            h = math.gamma(d / 2) / (2 * math.sqrt(math.pi) * math.gamma((d + 1) / 2))
-            rate = n / 2 * solid_angle(d) * h * self.gmax
-            k = max(1, int(n / self.p_acc))
+        rate, k = attempt_schedule(self, T)                  # the same schedule as the a2 runs
         t, self.F, coll, exc, gseen = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha,
                                                          self.gamma, self.xi2, p.model == "ihs", self.gmax, self.a)
-        self.collisions += coll
-        self.attempts += k
-        self.exceed += exc
-        if p.model == "ihs":
-            self.p_acc = max(0.05, coll / k)
-            if exc:
-                self.gmax = max(self.gmax, 1.1 * gseen)
+        count_chunk(self, k, coll, exc, gseen)
         dt = kernel.exponentials(self.st, 1)[0] / rate               # a random instant between attempts
         self.t = t + dt
         self.F *= math.exp(-self.gamma * dt)

@@ -227,6 +227,31 @@ def estimate(a2, T):
     return out
 
 
+def attempt_schedule(run, T, attempts=None):
+    """(attempt rate, attempts) of the next exact-scheme chunk of ``run`` (a :class:`Simulation` or a
+    shear run: ``p``, ``gmax``, ``exceed``, ``p_acc``) at temperature T. IMM: rate n nu(T)/2, n attempts
+    (or ``attempts``); IHS: the majorant rate n/2 Omega_d h g_max with g_max raised to 5 sqrt(2T)
+    (kept higher once exceeded), n/p_acc attempts."""
+    p, n, d = run.p, run.p.particles, run.p.d
+    if p.model == "imm":
+        return n * collision_frequency("imm", d, p.q, T) / 2, (n if attempts is None else int(attempts))
+    run.gmax = max(5.0 * math.sqrt(2.0 * T), run.gmax if run.exceed else 0.0)
+    h = math.gamma(d / 2) / (2 * math.sqrt(math.pi) * math.gamma((d + 1) / 2))
+    return n / 2 * solid_angle(d) * h * run.gmax, max(1, int(n / run.p_acc))
+
+
+def count_chunk(run, k, coll, exc, gseen):
+    """Book one chunk's k attempts, coll collisions and exc majorant exceedances (IHS: update the
+    acceptance estimate and raise g_max past the largest |g| seen if it was exceeded)."""
+    run.collisions += coll
+    run.attempts += k
+    run.exceed += exc
+    if run.p.model == "ihs":
+        run.p_acc = max(0.05, coll / k)
+        if exc:
+            run.gmax = max(run.gmax, 1.1 * gseen)
+
+
 class Simulation:
     """One DSMC run; ``run()`` advances it until a stopping rule holds; resumable from a checkpoint."""
 
@@ -409,23 +434,10 @@ class Simulation:
                 self.attempts += m
             self.t += steps * p.dt
             return self._measure(sync=False)
-        if p.model == "imm":
-            rate = n * collision_frequency("imm", d, p.q, T) / 2
-            k = n if attempts is None else int(attempts)
-        else:
-            self.gmax = max(5.0 * math.sqrt(2.0 * T), self.gmax if self.exceed else 0.0)
-            h = math.gamma(d / 2) / (2 * math.sqrt(math.pi) * math.gamma((d + 1) / 2))
-            rate = n / 2 * solid_angle(d) * h * self.gmax
-            k = max(1, int(n / self.p_acc))
+        rate, k = attempt_schedule(self, T, attempts)
         t, self.F, coll, exc, gseen = self.k.exact_chunk(self.s, self.k.dims(d), self.t, self.F, rate, k, self.st,
                                                          p.alpha, self.gamma, self.xi2, p.model == "ihs", self.gmax)
-        self.collisions += coll
-        self.attempts += k
-        self.exceed += exc
-        if p.model == "ihs":
-            self.p_acc = max(0.05, coll / k)
-            if exc:
-                self.gmax = max(self.gmax, 1.1 * gseen)
+        count_chunk(self, k, coll, exc, gseen)
         dt = self.k.exponentials(self.st, 1)[0] / rate if attempts is None else 0.0   # a random instant after
         self.t = t + dt
         self.F *= math.exp(-self.gamma * dt)
