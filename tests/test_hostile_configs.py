@@ -234,6 +234,20 @@ def test_label_length():
         parse_scene(small(series=[{"model": "imm", "quantity": "a2", "label": "x" * 201}]), "f")
 
 
+def _with_range(tmp_path, key, value):
+    """The small config with figsize, the first panel's ylim or the axes' xlim set to ``value``."""
+    data = small()
+    if key == "ylim":
+        data["panels"][0]["ylim"] = value
+    elif key == "xlim":
+        data["axes"]["xlim"] = value
+    else:
+        data[key] = value
+    cfg = tmp_path / "r.yaml"
+    cfg.write_text(yaml.safe_dump(data))
+    return cfg
+
+
 @pytest.mark.parametrize("key,value,needle", [
     ("figsize", [1e-300, 1e-300], "allowed: width in [4, 30] (2 per panel, 2 panels), height in [1.5, 30]"),
     ("figsize", [3.9, 3], "width in [4, 30]"),
@@ -246,15 +260,7 @@ def test_label_length():
     ("xlim", [-1e308, 1e308], "allowed: -1 <= low < high <= 2"),
 ])
 def test_figure_ranges(tmp_path, key, value, needle):
-    data = small()
-    if key == "ylim":
-        data["panels"][0]["ylim"] = value
-    elif key == "xlim":
-        data["axes"]["xlim"] = value
-    else:
-        data[key] = value
-    cfg = tmp_path / "r.yaml"
-    cfg.write_text(yaml.safe_dump(data))
+    cfg = _with_range(tmp_path, key, value)
     one_line_error(plot(cfg, tmp_path / "out"), f"{key}: ", needle)     # one line: no matplotlib warning
     assert not (tmp_path / "out").exists()
 
@@ -262,15 +268,7 @@ def test_figure_ranges(tmp_path, key, value, needle):
 @pytest.mark.parametrize("key,value", [("figsize", [4, 1.5]), ("figsize", [30, 30]), ("ylim", [-1e100, 1e100]),
                                        ("ylim", [0.0, 1e-100]), ("xlim", [-1, 2]), ("xlim", [0.5, 0.5 + 1e-8])])
 def test_figure_range_limits_draw_cleanly(tmp_path, key, value):
-    data = small()
-    if key == "ylim":
-        data["panels"][0]["ylim"] = value
-    elif key == "xlim":
-        data["axes"]["xlim"] = value
-    else:
-        data[key] = value
-    cfg = tmp_path / "r.yaml"
-    cfg.write_text(yaml.safe_dump(data))
+    cfg = _with_range(tmp_path, key, value)
     r = plot(cfg, tmp_path / "out", "--no-sim")
     assert r.exit_code == 0 and r.stderr == "", r.output
     assert (tmp_path / "out" / "fig3.png").stat().st_size > 1000
