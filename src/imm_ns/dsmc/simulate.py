@@ -263,9 +263,10 @@ class Simulation:
         self.xi_target, self.zeta_theory, self.a2_theory = theory(self.p)
         self.checkpoint = Path(checkpoint) if checkpoint else None
         self.checkpoint_every = checkpoint_every or int(os.environ.get("IMM_NS_CHECKPOINT_EVERY", "50"))
-        self._fresh()
         if self.checkpoint and self.checkpoint.exists():
-            self._restore()
+            self._restore()                   # falls back to _fresh() if the checkpoint is not trustworthy
+        else:
+            self._fresh()
         self.resumed_from = ({"samples": len(self.a2s), "collisions": int(self.collisions), "wall_s": self.wall}
                              if self.a2s else None)
         self.compile_s = self._warmup()
