@@ -1,0 +1,367 @@
+"""kappa*_s and mu*_s by DSMC: relaxation of a prepared first-order Chapman-Enskog perturbation.
+
+Method (derivation and bias study: docs/dsmc_heatflux.md). At the steady state the heat-flux parts
+of f^(1) = calA . grad ln T + calB . grad ln n solve (units m = n = T_s = 1)
+
+    (M - lam) calA = A,      M calB = B + c_B calA,
+
+with M the linearized collision + bath operator of the homogeneous gas, A and B the sources (4.26),
+(4.27), lam = -T d/dT (d ln T/dt)^(0) > 0 the relaxation rate of the temperature mode (IMM:
+nu (xi* + q zeta*)) and c_B = -n d/dn (d ln T/dt)^(0) (IMM: nu zeta*). With the heat-flux relaxation
+functions P_X(s) = <V^2 V_x / 2, exp(-M s) X> (X = A, B):
+
+    -kappa = K_A = int_0^inf e^{lam s} P_A(s) ds,
+    -mu    = int_0^inf P_B(s) ds + c_B (K_A - int_0^inf P_A ds) / lam.
+
+P_X(s) is measured as the heat flux of a homogeneous population prepared in the state f0 + eps X
+and left to relax under the ordinary dynamics (no force, no gradient: only the initial state is
+special). The state is built from populations on the normal solution (the attractor of the
+homogeneous transients): A from the gas at T = exp(+-delta) (same bath), B from gases whose collision
+rate is scaled by exp(+-delta) (density), at T = 1, mixed with velocity-dependent reflections
+(density g(1 + s(V)), s odd) and a uniform shift. The +eps and -eps states are run with common random
+numbers and differenced, which removes the even-order amplitude bias and most of the noise.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict
+
+import numpy as np
+from numba import njit
+
+from . import kernel
+from .kernel import _remove_mean, load, normal, store
+from .rng import seed_state
+from .simulate import (SimParams, attempt_schedule, check_sim_params, collision_frequency, count_chunk, particle_state,
+                       theory, thermostat)
+
+HEAT_VERSION = 1
+
+
+@njit(cache=True)
+def sync_state(s, dims, t, F, gamma, xi2, st):
+    """Move every particle to time t with the exact OU transition (noise from stream 0 of ``st``),
+    then remove the mean velocity. Clocks: G_p = 1 (drag; the caller sets F = 1) or t_p = t."""
+    n = s.shape[0]
+    d = len(dims)
+    S = load(st, 0)
+    cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
+    for p in range(n):
+        if gamma > 0.0:
+            e = F * s[p, d]
+            sd = math.sqrt(cvar * max(0.0, (1.0 - e) * (1.0 + e))) if xi2 > 0.0 else 0.0
+            s[p, d] = 1.0
+        else:
+            e = 1.0
+            sd = math.sqrt(cvar * max(0.0, t - s[p, d]))
+            s[p, d] = t
+        for c in range(d):
+            x, S = normal(S)
+            s[p, c] = s[p, c] * e + sd * x
+    store(st, 0, S)
+    _remove_mean(s, dims)
+
+
+@njit(cache=True)
+def conditional_flux(s, dims, t, F, gamma, xi2):
+    """(T, <v^4>, <|v|^2 v_x / 2>) at time t given each particle's state at its last event (exact
+    Gaussian OU transition: E[|v|^2 v_x] = e v_x (e^2 |v|^2 + (d + 2) var)); the mean velocity is
+    removed first and the drag clocks rebased (the caller continues with F = 1), as
+    ``kernel.conditional_moments``."""
+    n = s.shape[0]
+    d = len(dims)
+    _remove_mean(s, dims)
+    cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
+    s2 = 0.0
+    s4 = 0.0
+    q = 0.0
+    for p in range(n):
+        ww = 0.0
+        for c in range(d):
+            ww += s[p, c] * s[p, c]
+        if gamma > 0.0:
+            e = F * s[p, d]
+            s[p, d] = e
+            var = cvar * max(0.0, (1.0 - e) * (1.0 + e))
+        else:
+            e = 1.0
+            var = cvar * max(0.0, t - s[p, d])
+        e2 = e * e
+        s2 += e2 * ww + d * var
+        s4 += e2 * e2 * ww * ww + 2.0 * (d + 2) * e2 * ww * var + d * (d + 2) * var * var
+        q += 0.5 * e * s[p, 0] * (e2 * ww + (d + 2) * var)
+    return s2 / (n * d), s4 / n, q / n
+
+
+class Gas:
+    """A homogeneous gas of the parameters ``p`` (bath of the steady state at T_s = 1) whose
+    collision rate is multiplied by ``rate_factor`` (a density change at fixed bath)."""
+
+    def __init__(self, p, v, seed, rate_factor=1.0):
+        self.p = p
+        self.gamma, self.xi2 = thermostat(p)
+        self.c = float(rate_factor)
+        n, d = v.shape
+        self.n, self.d = n, d
+        self.s = particle_state(n, d)
+        self.s[:, :d] = v
+        self.s[:, d] = 1.0 if self.gamma > 0 else 0.0
+        self.st = seed_state(seed, 8)
+        self.t, self.F = 0.0, 1.0
+        self.gmax, self.p_acc = 5.0 * math.sqrt(2.0 * max(1.0, float(np.mean(v * v)))), 0.3
+        self.collisions = self.attempts = self.exceed = 0
+        self.dims = kernel.dims(d)
+        self.T, self.m4, self.qx = self.measure()
+
+    class _Sched:                      # attempt_schedule reads p (particles), gmax, exceed, p_acc
+        pass
+
+    def schedule(self, T):
+        """(attempt rate, attempts per unit time of 1/nu_s) at temperature T, rate factor included."""
+        sch = self._Sched()
+        sch.p = SimParams(**{**asdict(self.p), "particles": self.n})
+        sch.gmax, sch.exceed, sch.p_acc = self.gmax, self.exceed, self.p_acc
+        rate, _ = attempt_schedule(sch, T)
+        self.gmax = sch.gmax
+        return rate * self.c
+
+    def advance(self, duration, T=None, rate=None):
+        """Advance by about ``duration`` (units 1/nu_s) at the attempt rate of temperature T (default:
+        the last measured one) or the given ``rate``; then measure. Returns the new time."""
+        rate = self.schedule(self.T if T is None else T) if rate is None else rate
+        k = max(1, int(round(rate * duration)))
+        t, self.F, coll, exc, gseen = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st,
+                                                         self.p.alpha, self.gamma, self.xi2, self.p.model == "ihs",
+                                                         self.gmax)
+        count_chunk(self, k, coll, exc, gseen)
+        self.t = t
+        self.T, self.m4, self.qx = self.measure()
+        return self.t
+
+    def measure(self):
+        T, m4, qx = conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
+        self.F = 1.0
+        return T, m4, qx
+
+    def velocities(self):
+        """A copy of the velocities of all particles at the current time (the state is synchronized)."""
+        sync_state(self.s, self.dims, self.t, self.F, self.gamma, self.xi2, self.st)
+        self.F = 1.0
+        return self.s[:, : self.d].copy()
+
+
+def rates(p):
+    """(nu_s, lam, c_B) of docs/dsmc_heatflux.md: the collision frequency at T_s = 1, the relaxation rate
+    of the temperature mode and the coefficient of calA in the calB equation, from the model's own
+    steady-state formulas. IMM: lam = nu (xi* + q zeta*), c_B = nu zeta* (exact). IHS (nu ~ T^1/2):
+    zeta* depends on a2(xi*, theta), whose derivatives (Appendix B) add
+    lam += -nu (3/2) xi* zeta*'(a2) Delta and c_B += nu zeta*'(a2) n d a2/dn (a few 1e-3 relative)."""
+    from ..transport import coefficients
+    nu = collision_frequency(p.model, p.d, p.q, 1.0)
+    xi = theory(p)[0]
+    c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
+    zeta = float(c["zeta"][0])
+    q = p.q if p.model == "imm" else 0.5
+    lam, cb = nu * (xi + q * zeta), nu * zeta
+    if p.model == "ihs":
+        from .. import ihs
+        a2 = float(c["a2"][0])
+        h = 1e-6
+        dz = float((ihs.cooling_rate(p.alpha, p.d, a2 + h) - ihs.cooling_rate(p.alpha, p.d, a2 - h)) / (2 * h))
+        delta, a2t, theta = float(c["Delta"][0]), float(c["a2_theta"][0]), float(c["theta"][0])
+        lam += -nu * (1 + q) * xi * dz * delta
+        cb += nu * dz * (-xi * delta - theta / (1 + q) * a2t)
+    return nu, lam, cb
+
+
+def steady_temperature(p, rate_factor):
+    """T at which d T/dt = xi_b^2 - 2 gamma_b T - c zeta* nu(T) T vanishes (the model's zeta*_s): where
+    a gas of collision rate c nu settles. Only used to choose where its transient starts."""
+    from scipy.optimize import brentq
+    gamma, xi2 = thermostat(p)
+    zeta = theory(p)[1]
+
+    def f(T):
+        return xi2 - 2 * gamma * T - rate_factor * zeta * collision_frequency(p.model, p.d, p.q, T) * T
+    return brentq(f, 1e-6, 1e6)
+
+
+def capture(p, v, seed, T_target, rate_factor=1.0, start=6.0, dt=0.02, t_max=60.0):
+    """Velocities of N particles on the normal solution of the gas with collision-rate factor
+    ``rate_factor`` at temperature ``T_target``: the steady sample ``v`` is rescaled to a temperature
+    on the far side of T_target from that gas's own steady temperature T_c (distance ``start`` times
+    |T_target - T_c|, at least 0.05 T_target, at most down to 0.1 T_target), relaxed until its temperature
+    crosses T_target, and rescaled (by a factor within a chunk's change) to T_target exactly.
+    Returns (velocities, time taken to cross)."""
+    Tc = steady_temperature(p, rate_factor)
+    gap = T_target - Tc
+    if gap == 0:
+        raise ValueError("target equals the steady temperature")
+    T0 = T_target + math.copysign(max(abs(gap) * start, 0.05 * T_target), gap)
+    T0 = max(T0, 0.1 * T_target)
+    g = Gas(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed, rate_factor)
+    nu_T = collision_frequency(p.model, p.d, p.q, T_target)
+    while (g.T - T_target) * gap > 0:
+        if g.t > t_max:
+            raise RuntimeError(f"capture: T = {g.T:.5g} did not cross {T_target:g} within t = {t_max:g}")
+        g.advance(dt * nu_T / collision_frequency(p.model, p.d, p.q, max(g.T, 1e-12)))
+    w = g.velocities()
+    return w * math.sqrt(T_target / float(np.mean(np.sum(w * w, axis=1)) / p.d)), g.t
+
+
+def prepared(v_plus, v_minus, u, eps, delta, base):
+    """The +eps state f0 + eps X: half the particles from g+ (density (1/2) g+ (1 + s+)), half from g-,
+    each kept with probability (1 + s)/2 or else reflected (v -> -v), with
+    s+- = -+ eps v_x / delta - base eps v_x (clipped to [-1, 1]); then v_x += eps. ``u``: one uniform per
+    particle (common to the +eps and -eps states). X = -v_x (g+ - g-)/(2 delta) - base v_x g - d g/dv_x."""
+    v = np.concatenate([v_plus, v_minus]).copy()
+    h = len(v_plus)
+    sign = np.concatenate([np.full(h, -1.0), np.full(len(v_minus), 1.0)])
+    s = np.clip(sign * eps * v[:, 0] / delta - base * eps * v[:, 0], -1.0, 1.0)
+    flip = u >= (1.0 + s) / 2
+    v[flip] *= -1.0
+    v[:, 0] += eps
+    return v
+
+
+GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def spread_uniforms(vx, rng):
+    """One uniform per particle, each uniform on [0, 1) (one random offset), but spread evenly among
+    particles of similar v_x: the k-th particle in v_x order gets frac(U + k g), g the golden ratio
+    conjugate. The reflections drawn with them then realize the density g (1 + s) with far less noise
+    in every v_x window than independent uniforms would (the expectation is the same)."""
+    order = np.argsort(vx, kind="stable")
+    u = np.empty(len(vx))
+    u[order] = np.mod(rng.random() + GOLDEN * np.arange(len(vx)), 1.0)
+    return u
+
+
+def relax_pair(p, v_pos, v_neg, seed, t_end, dt):
+    """P(s) = (q+(s) - q-(s)) / 2 at s = 0, dt, ..., t_end (units 1/nu_s) of the two states relaxing
+    under the ordinary dynamics with common random numbers (the same streams; the attempt rate of
+    both follows their mean temperature). Divided by eps by the caller."""
+    a, b = Gas(p, v_pos, seed), Gas(p, v_neg, seed)
+    out = [(a.qx - b.qx) / 2]
+    times = [0.0]
+    nu = collision_frequency(p.model, p.d, p.q, 1.0)
+    n_steps = int(round(t_end / dt))
+    for _ in range(n_steps):
+        T = (a.T + b.T) / 2
+        ra, rb = a.schedule(T), b.schedule(T)
+        rate = max(ra, rb)                             # IHS: the larger majorant serves both
+        a.gmax = b.gmax = max(a.gmax, b.gmax)
+        a.advance(dt / nu, rate=rate)
+        b.advance(dt / nu, rate=rate)
+        out.append((a.qx - b.qx) / 2)
+        times.append(nu * (a.t + b.t) / 2)
+    coll = a.collisions + b.collisions
+    return np.array(times), np.array(out), coll
+
+
+def replica(p, seed, eps=0.05, delta_T=0.1, delta_n=0.2, t_end=6.0, dt=0.05, t_warm=8.0, start=6.0):
+    """One replica: a steady sample (from a Maxwellian, t_warm), the four normal-solution populations
+    and the two relaxation pairs. Returns (times, P_A, P_B, collisions) with P per unit eps."""
+    rng = np.random.Generator(np.random.PCG64([seed, 7]))
+    n, d = p.particles, p.d
+    v = rng.standard_normal((n, d))
+    g = Gas(p, v - v.mean(axis=0), seed)
+    nu = collision_frequency(p.model, p.d, p.q, 1.0)
+    while g.t * nu < t_warm:
+        g.advance(0.5 / nu, T=g.T)
+    coll = g.collisions
+    h = n // 2
+    base = g.velocities()
+    pops = {}
+    for name, kw in (("T+", dict(T_target=math.exp(delta_T))), ("T-", dict(T_target=math.exp(-delta_T))),
+                     ("n+", dict(T_target=1.0, rate_factor=math.exp(delta_n))),
+                     ("n-", dict(T_target=1.0, rate_factor=math.exp(-delta_n)))):
+        k = len(pops) + 1
+        half = base[:h] if name.endswith("+") else base[h: 2 * h]
+        pops[name], _ = capture(p, half, seed * 16 + k, start=start, **kw)
+    u = np.concatenate([spread_uniforms(pops["T+"][:, 0], rng), spread_uniforms(pops["T-"][:, 0], rng)])
+    uB = np.concatenate([spread_uniforms(pops["n+"][:, 0], rng), spread_uniforms(pops["n-"][:, 0], rng)])
+    sA = [prepared(pops["T+"], pops["T-"], u, e, delta_T, 0.0) for e in (eps, -eps)]
+    sB = [prepared(pops["n+"], pops["n-"], uB, e, delta_n, 1.0) for e in (eps, -eps)]
+    tA, PA, cA = relax_pair(p, *sA, seed * 16 + 9, t_end, dt)
+    tB, PB, cB = relax_pair(p, *sB, seed * 16 + 10, t_end, dt)
+    return tA, PA / eps, PB / eps, coll + cA + cB
+
+
+def _tail_integrals(t, P, lam, t_fit):
+    """(int_0^inf e^{lam s} P ds, int_0^inf P ds) with P measured up to t[-1]: trapezoid up to t_fit,
+    beyond it the exponential P(t_fit) e^{-r (s - t_fit)} whose rate r and amplitude are fitted (least
+    squares of log|P| is not used: P is noisy; a linear fit of P against exp(-r (s - t_fit)) for a scan
+    of r, on [t_fit, t[-1]])."""
+    i = int(np.searchsorted(t, t_fit))
+    w = np.exp(lam * t[: i + 1])
+    K = np.trapezoid(w * P[: i + 1], t[: i + 1])
+    K0 = np.trapezoid(P[: i + 1], t[: i + 1])
+    return K, K0, i
+
+
+def fit_tail(t, P, t_fit):
+    """(amplitude at t_fit, rate) of the exponential that fits P on [t_fit, end] best (least squares over
+    a fine scan of the rate, the amplitude linear)."""
+    m = t >= t_fit - 1e-12
+    x, y = t[m] - t_fit, P[m]
+    best = None
+    for r in np.linspace(0.05, 8.0, 800):
+        e = np.exp(-r * x)
+        a = float(e @ y / (e @ e))
+        res = float(np.sum((y - a * e) ** 2))
+        if best is None or res < best[0]:
+            best = (res, a, r)
+    return best[1], best[2]
+
+
+def coefficients_from(t, PA, PB, p, t_fit=1.5):
+    """(kappa*, mu*, details) from replica-mean relaxation functions (docs/dsmc_heatflux.md)."""
+    nu, lam, cb = rates(p)
+    d = p.d
+    s = t / nu                                                 # physical time (units with nu_s)
+    out = {}
+    for name, P in (("A", PA), ("B", PB)):
+        i = int(np.searchsorted(t, t_fit))
+        amp, r = fit_tail(t[i:], P[i:], t[i])
+        r_phys = r * nu
+        head_w = np.trapezoid(np.exp(lam * s[: i + 1]) * P[: i + 1], s[: i + 1])
+        head = np.trapezoid(P[: i + 1], s[: i + 1])
+        tail_w = amp * math.exp(lam * s[i]) / (r_phys - lam) if r_phys > lam else math.inf
+        tail = amp / r_phys
+        out[name] = dict(K=head_w + tail_w, K0=head + tail, rate=r, amp=amp)
+    kappa0 = d * (d + 2) ** 2 / (4 * (d - 1) * nu)
+    KA, KA0, KB0 = out["A"]["K"], out["A"]["K0"], out["B"]["K0"]
+    kappa = -KA / kappa0
+    mu = -(KB0 + cb * (KA - KA0) / lam) / kappa0
+    return kappa, mu, out
+
+
+def theory_values(p):
+    from ..transport import coefficients
+    xi = theory(p)[0]
+    c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
+    return float(c["kappa"][0]), float(c["mu"][0])
+
+
+def measure_heat(p, replicas=16, seed=0, t_fit=1.5, **kw):
+    """kappa*_s and mu*_s with 1-sigma errors from ``replicas`` independent replicas (jackknife over
+    replicas for the nonlinear estimator)."""
+    p = check_sim_params(p)
+    t0 = time.perf_counter()
+    runs = [replica(p, seed + 1000 * r, **kw) for r in range(replicas)]
+    t = runs[0][0]
+    PA = np.array([r[1] for r in runs])
+    PB = np.array([r[2] for r in runs])
+    coll = sum(r[3] for r in runs)
+    k, m, det = coefficients_from(t, PA.mean(0), PB.mean(0), p, t_fit)
+    R = replicas
+    jk = np.array([coefficients_from(t, np.delete(PA, i, 0).mean(0), np.delete(PB, i, 0).mean(0), p, t_fit)[:2]
+                   for i in range(R)])
+    err = np.sqrt((R - 1) / R * np.sum((jk - jk.mean(0)) ** 2, axis=0))
+    kth, mth = theory_values(p)
+    return {"kappa": k, "kappa_err": float(err[0]), "mu": m, "mu_err": float(err[1]), "kappa_theory": kth,
+            "mu_theory": mth, "details": det, "t": t, "PA": PA, "PB": PB, "collisions": int(coll),
+            "wall_s": time.perf_counter() - t0, "replicas": R}
