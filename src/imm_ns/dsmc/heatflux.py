@@ -98,9 +98,9 @@ class Gas:
     """A homogeneous gas of the parameters ``p`` (bath of the steady state at T_s = 1) whose
     collision rate is multiplied by ``rate_factor`` (a density change at fixed bath)."""
 
-    def __init__(self, p, v, seed, rate_factor=1.0):
+    def __init__(self, p, v, seed, rate_factor=1.0, noise_factor=1.0, bath_of=None):
         self.p = p
-        self.gamma, self.xi2 = thermostat(p)
+        self.gamma, self.xi2 = bath(p, noise_factor) if bath_of is None else thermostat(bath_of)
         self.c = float(rate_factor)
         n, d = v.shape
         self.n, self.d = n, d
@@ -175,11 +175,25 @@ def rates(p):
     return nu, lam, cb
 
 
-def steady_temperature(p, rate_factor):
+def theta_q(p):
+    """The q of theta (4.12): p.q for IMM; 1/2 for IHS, whose nu ~ T^(1/2)."""
+    return p.q if p.model == "imm" else 0.5
+
+
+def bath(p, noise_factor=1.0):
+    """(gamma_b, xi_b^2) of the steady bath with xi_b^2 scaled by ``noise_factor`` and gamma_b by
+    noise_factor^(q/(1+q)): at fixed n and T this changes xi* by that factor and keeps theta (4.12)
+    fixed (theta ~ gamma_b xi_b^(-2q/(1+q)))."""
+    gamma, xi2 = thermostat(p)
+    q = theta_q(p)
+    return gamma * noise_factor ** (q / (1 + q)), xi2 * noise_factor
+
+
+def steady_temperature(p, rate_factor, noise_factor=1.0):
     """T at which d T/dt = xi_b^2 - 2 gamma_b T - c zeta* nu(T) T vanishes (the model's zeta*_s): where
     a gas of collision rate c nu settles. Only used to choose where its transient starts."""
     from scipy.optimize import brentq
-    gamma, xi2 = thermostat(p)
+    gamma, xi2 = bath(p, noise_factor)
     zeta = theory(p)[1]
 
     def f(T):
@@ -187,40 +201,43 @@ def steady_temperature(p, rate_factor):
     return brentq(f, 1e-6, 1e6)
 
 
-def capture(p, v, seed, T_target, rate_factor=1.0, start=6.0, dt=0.02, t_max=60.0):
+def capture(p, v, seed, T_target, rate_factor=1.0, noise_factor=1.0, start=6.0, dt=0.02, t_max=60.0):
     """Velocities of N particles on the normal solution of the gas with collision-rate factor
     ``rate_factor`` at temperature ``T_target``: the steady sample ``v`` is rescaled to a temperature
     on the far side of T_target from that gas's own steady temperature T_c (distance ``start`` times
     |T_target - T_c|, at least 0.05 T_target, at most down to 0.1 T_target), relaxed until its temperature
     crosses T_target, and rescaled (by a factor within a chunk's change) to T_target exactly.
     Returns (velocities, time taken to cross)."""
-    Tc = steady_temperature(p, rate_factor)
+    Tc = steady_temperature(p, rate_factor, noise_factor)
     gap = T_target - Tc
     if gap == 0:
         raise ValueError("target equals the steady temperature")
     T0 = T_target + math.copysign(max(abs(gap) * start, 0.05 * T_target), gap)
     T0 = max(T0, 0.1 * T_target)
-    g = Gas(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed, rate_factor)
+    g = Gas(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed, rate_factor, noise_factor)
     nu_T = collision_frequency(p.model, p.d, p.q, T_target)
     while (g.T - T_target) * gap > 0:
         if g.t > t_max:
             raise RuntimeError(f"capture: T = {g.T:.5g} did not cross {T_target:g} within t = {t_max:g}")
         g.advance(dt * nu_T / collision_frequency(p.model, p.d, p.q, max(g.T, 1e-12)))
     w = g.velocities()
-    return w * math.sqrt(T_target / float(np.mean(np.sum(w * w, axis=1)) / p.d)), g.t
+    return w * math.sqrt(T_target / float(np.mean(np.sum(w * w, axis=1)) / p.d)), g.t, g.collisions
 
 
-def prepared(v_plus, v_minus, u, eps, delta, base):
-    """The +eps state f0 + eps X: half the particles from g+ (density (1/2) g+ (1 + s+)), half from g-,
-    each kept with probability (1 + s)/2 or else reflected (v -> -v), with
-    s+- = -+ eps v_x / delta - base eps v_x (clipped to [-1, 1]); then v_x += eps. ``u``: one uniform per
-    particle (common to the +eps and -eps states). X = -v_x (g+ - g-)/(2 delta) - base v_x g - d g/dv_x."""
-    v = np.concatenate([v_plus, v_minus]).copy()
-    h = len(v_plus)
-    sign = np.concatenate([np.full(h, -1.0), np.full(len(v_minus), 1.0)])
-    s = np.clip(sign * eps * v[:, 0] / delta - base * eps * v[:, 0], -1.0, 1.0)
+def prepared(pops, u, eps, coef, base, stretch):
+    """The +eps state f0 + eps X from equal populations g_k (X = sum_k coef_k v_x g_k / K - base v_x g
+    + stretch d(v_x v g)/dv - dg/dv_x, g = sum_k g_k / K): each particle of population k is kept with
+    probability (1 + s)/2 or else reflected (v -> -v), so that population k gets density g_k (1 + s_k),
+    s_k = coef_k eps v_x - base eps v_x (clipped to [-1, 1]); then v -> v - stretch eps v_x v (density
+    change +stretch eps d(v_x v g)/dv) and v_x += eps. ``u``: one uniform per particle (common to the
+    +eps and -eps states)."""
+    v = np.concatenate(pops).copy()
+    c = np.concatenate([np.full(len(w), ck) for w, ck in zip(pops, coef)])
+    s = np.clip((c - base) * eps * v[:, 0], -1.0, 1.0)
     flip = u >= (1.0 + s) / 2
     v[flip] *= -1.0
+    if stretch:
+        v -= stretch * eps * v[:, :1] * v
     v[:, 0] += eps
     return v
 
@@ -261,104 +278,151 @@ def relax_pair(p, v_pos, v_neg, seed, t_end, dt):
     return np.array(times), np.array(out), coll
 
 
-def replica(p, seed, eps=0.05, delta_T=0.1, delta_n=0.2, t_end=6.0, dt=0.05, t_warm=8.0, start=6.0):
-    """One replica: a steady sample (from a Maxwellian, t_warm), the four normal-solution populations
-    and the two relaxation pairs. Returns (times, P_A, P_B, collisions) with P per unit eps."""
+def steady_samples(p, replicas, seed, t_warm=8.0, t_gap=3.0):
+    """Velocities of ``replicas`` steady-state samples of N particles: one run from a Maxwellian,
+    warmed for t_warm, then sampled every t_gap (units 1/nu_s; the slowest even mode, the temperature,
+    decays at rate lam ~ 1, so successive samples are nearly independent). Returns (list, collisions)."""
     rng = np.random.Generator(np.random.PCG64([seed, 7]))
-    n, d = p.particles, p.d
-    v = rng.standard_normal((n, d))
+    v = rng.standard_normal((p.particles, p.d))
     g = Gas(p, v - v.mean(axis=0), seed)
     nu = collision_frequency(p.model, p.d, p.q, 1.0)
-    while g.t * nu < t_warm:
-        g.advance(0.5 / nu, T=g.T)
-    coll = g.collisions
-    h = n // 2
-    base = g.velocities()
-    pops = {}
-    for name, kw in (("T+", dict(T_target=math.exp(delta_T))), ("T-", dict(T_target=math.exp(-delta_T))),
-                     ("n+", dict(T_target=1.0, rate_factor=math.exp(delta_n))),
-                     ("n-", dict(T_target=1.0, rate_factor=math.exp(-delta_n)))):
-        k = len(pops) + 1
-        half = base[:h] if name.endswith("+") else base[h: 2 * h]
-        pops[name], _ = capture(p, half, seed * 16 + k, start=start, **kw)
-    u = np.concatenate([spread_uniforms(pops["T+"][:, 0], rng), spread_uniforms(pops["T-"][:, 0], rng)])
-    uB = np.concatenate([spread_uniforms(pops["n+"][:, 0], rng), spread_uniforms(pops["n-"][:, 0], rng)])
-    sA = [prepared(pops["T+"], pops["T-"], u, e, delta_T, 0.0) for e in (eps, -eps)]
-    sB = [prepared(pops["n+"], pops["n-"], uB, e, delta_n, 1.0) for e in (eps, -eps)]
-    tA, PA, cA = relax_pair(p, *sA, seed * 16 + 9, t_end, dt)
-    tB, PB, cB = relax_pair(p, *sB, seed * 16 + 10, t_end, dt)
+    out = []
+    t_next = t_warm
+    while len(out) < replicas:
+        while g.t * nu < t_next:
+            g.advance(0.5 / nu, T=g.T)
+        out.append(g.velocities())
+        t_next += t_gap
+    return out, g.collisions
+
+
+def steady_shape(p, v, seed, xi, t_relax=5.0):
+    """Velocities of a steady state of the parameters ``p`` but xi*_s = ``xi`` (its own bath, T_s = 1),
+    relaxed for t_relax from the sample ``v``, rescaled to T = 1 exactly. Returns (velocities, collisions)."""
+    from dataclasses import replace
+    q = replace(p, xi=float(xi), particles=len(v))
+    g = Gas(p, v, seed, bath_of=q)
+    nu = collision_frequency(p.model, p.d, p.q, 1.0)
+    while g.t * nu < t_relax:
+        g.advance(0.5 / nu)
+    w = g.velocities()
+    return w / math.sqrt(float(np.mean(np.sum(w * w, axis=1)) / p.d)), g.collisions
+
+
+def shape_weights(p, delta, delta_s):
+    """Per-population weights (g0, h1, h2, s+, s-) of X = xi* dg/dxi* (fixed theta) and
+    Y = xi*_s dg/dxi*_s (along the steady states), and b with n dg/dn - g = -(1 - b) X - b Y.
+
+    h_k: the normal solution at T = e^{k delta} rescaled to T = 1, i.e. the shape at
+    ln xi* = -k (1+q) delta (one-sided, second order: X = (-3 g0 + 4 h1 - h2) / (2 h), h = -(1+q) delta);
+    s+-: steady states at xi*_s e^{+-delta_s} (Y = (s+ - s-) / (2 delta_s)). From (4.29.1) with
+    d/dxi*_s = d/dxi* + theta_s'(xi*_s) d/dtheta: b = theta_s / ((1+q) xi*_s theta_s')."""
+    from ..transport import coefficients
+    q1 = 1 + theta_q(p)
+    h = -q1 * delta
+    X = np.array([-3.0, 4.0, -1.0, 0.0, 0.0]) / (2 * h)
+    Y = np.array([0.0, 0.0, 0.0, 1.0, -1.0]) / (2 * delta_s)
+    xi = theory(p)[0]
+    e = 1e-4 * xi
+
+    def th(x):
+        return float(coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=x)["theta"][0])
+    dth = (th(xi + e) - th(xi - e)) / (2 * e)
+    b = th(xi) / (q1 * xi * dth)
+    return X, Y, b
+
+
+def replica(p, base, seed, eps=0.004, delta=0.25, delta_s=0.1, t_end=2.5, dt=0.05, start=30.0):
+    """One replica from the steady sample ``base``: five populations of N/5 particles at T = 1 (g0: the
+    steady sample; h1, h2: normal solution of the same gas captured on its way down at T = e^{delta},
+    e^{2 delta}, from T0 = 1 + start (T - 1), rescaled to T = 1; s+-: steady states at xi*_s e^{+-delta_s}),
+    mixed by reflections into the A and B states (``prepared``), and the two relaxation pairs.
+    Returns (times, P_A, P_B, collisions) with P per unit eps, times in units 1/nu_s.
+
+    A = -v_x T dg/dT - dg/dv_x with T dg/dT = -(1/2) d(v g)/dv - (1+q) X g (4.14):
+    X_A = (1+q) v_x X g - (1/2) v_x g + (1/2) d(v_x v g)/dv - dg/dv_x.
+    B = -v_x (g + n dg/dn) - dg/dv_x with n dg/dn - g = -(1 - b) X g - b Y g (4.29.1):
+    X_B = v_x ((1 - b) X + b Y) g - v_x g - dg/dv_x."""
+    rng = np.random.Generator(np.random.PCG64([seed, 11]))
+    m = p.particles // 5
+    xi = theory(p)[0]
+    pops, coll = [base[:m]], 0
+    for k in (1, 2):
+        w, _, c = capture(p, base[k * m:(k + 1) * m], seed * 16 + k, T_target=math.exp(k * delta), start=start)
+        pops.append(w * math.exp(-k * delta / 2))
+        coll += c
+    for k, sgn in ((3, 1), (4, -1)):
+        w, c = steady_shape(p, base[k * m:(k + 1) * m], seed * 16 + k, xi * math.exp(sgn * delta_s))
+        pops.append(w)
+        coll += c
+    X, Y, b = shape_weights(p, delta, delta_s)
+    q1 = 1 + theta_q(p)
+    u = np.concatenate([spread_uniforms(w[:, 0], rng) for w in pops])
+    states = {}
+    for name, coef, base_c, stretch in (("A", 5 * q1 * X, 0.5, 0.5), ("B", 5 * ((1 - b) * X + b * Y), 1.0, 0.0)):
+        states[name] = [prepared(pops, u, e, coef, base_c, stretch) for e in (eps, -eps)]
+    tA, PA, cA = relax_pair(p, *states["A"], seed * 16 + 9, t_end, dt)
+    tB, PB, cB = relax_pair(p, *states["B"], seed * 16 + 10, t_end, dt)
     return tA, PA / eps, PB / eps, coll + cA + cB
 
 
-def _tail_integrals(t, P, lam, t_fit):
-    """(int_0^inf e^{lam s} P ds, int_0^inf P ds) with P measured up to t[-1]: trapezoid up to t_fit,
-    beyond it the exponential P(t_fit) e^{-r (s - t_fit)} whose rate r and amplitude are fitted (least
-    squares of log|P| is not used: P is noisy; a linear fit of P against exp(-r (s - t_fit)) for a scan
-    of r, on [t_fit, t[-1]])."""
-    i = int(np.searchsorted(t, t_fit))
-    w = np.exp(lam * t[: i + 1])
-    K = np.trapezoid(w * P[: i + 1], t[: i + 1])
-    K0 = np.trapezoid(P[: i + 1], t[: i + 1])
-    return K, K0, i
+def response_integrals(t, P, P_err, lam, s_head, s_fit):
+    """(int_0^inf e^{lam s} P ds, int_0^inf P ds, rate, amplitude): the trapezoid of the measured P on
+    [0, s_head], beyond it the exponential a e^{-r (s - s_head)} fitted (weighted least squares, errors
+    ``P_err``) on [s_head, s_fit]. NaN if r <= lam (the weighted integral would not converge)."""
+    from scipy.optimize import curve_fit
+    i = int(np.searchsorted(t, s_head - 1e-9))
+    w = (t >= t[i] - 1e-12) & (t <= s_fit + 1e-9)
+    x = t[w] - t[i]
+    (a, r), _ = curve_fit(lambda x, a, r: a * np.exp(-r * x), x, P[w], p0=(P[i], 1.5 * lam + 0.5),
+                          sigma=P_err[w] + 1e-12 * np.max(np.abs(P)), maxfev=20000)
+    head_w = np.trapezoid(np.exp(lam * t[: i + 1]) * P[: i + 1], t[: i + 1])
+    head = np.trapezoid(P[: i + 1], t[: i + 1])
+    tail_w = a * math.exp(lam * t[i]) / (r - lam) if r > lam else math.nan
+    return float(head_w + tail_w), float(head + a / r), float(r), float(a)
 
 
-def fit_tail(t, P, t_fit):
-    """(amplitude at t_fit, rate) of the exponential that fits P on [t_fit, end] best (least squares over
-    a fine scan of the rate, the amplitude linear)."""
-    m = t >= t_fit - 1e-12
-    x, y = t[m] - t_fit, P[m]
-    best = None
-    for r in np.linspace(0.05, 8.0, 800):
-        e = np.exp(-r * x)
-        a = float(e @ y / (e @ e))
-        res = float(np.sum((y - a * e) ** 2))
-        if best is None or res < best[0]:
-            best = (res, a, r)
-    return best[1], best[2]
-
-
-def coefficients_from(t, PA, PB, p, t_fit=1.5):
-    """(kappa*, mu*, details) from replica-mean relaxation functions (docs/dsmc_heatflux.md)."""
+def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5):
+    """(kappa*, mu*, details) from the replica arrays PA, PB (R, len(t)), t in units 1/nu_s:
+    -kappa = K_A, -mu = K_B0 + c_B (K_A - K_A0) / lam (docs/dsmc_heatflux.md), reduced by
+    kappa_0 = d (d+2)^2 / (4 (d-1) nu_s) (m = n = T = 1)."""
     nu, lam, cb = rates(p)
-    d = p.d
-    s = t / nu                                                 # physical time (units with nu_s)
-    out = {}
+    R = len(PA)
+    s = t / nu
+    det = {}
     for name, P in (("A", PA), ("B", PB)):
-        i = int(np.searchsorted(t, t_fit))
-        amp, r = fit_tail(t[i:], P[i:], t[i])
-        r_phys = r * nu
-        head_w = np.trapezoid(np.exp(lam * s[: i + 1]) * P[: i + 1], s[: i + 1])
-        head = np.trapezoid(P[: i + 1], s[: i + 1])
-        tail_w = amp * math.exp(lam * s[i]) / (r_phys - lam) if r_phys > lam else math.inf
-        tail = amp / r_phys
-        out[name] = dict(K=head_w + tail_w, K0=head + tail, rate=r, amp=amp)
+        m = P.mean(0)
+        e = P.std(0, ddof=1) / math.sqrt(R) if R > 1 else np.ones(P.shape[1])
+        K, K0, r, a = response_integrals(s, m, e, lam, s_head / nu, s_fit / nu)
+        det[name] = dict(K=K, K0=K0, rate=r / nu, amplitude=a, P0=float(m[0]))
+    d = p.d
     kappa0 = d * (d + 2) ** 2 / (4 * (d - 1) * nu)
-    KA, KA0, KB0 = out["A"]["K"], out["A"]["K0"], out["B"]["K0"]
-    kappa = -KA / kappa0
-    mu = -(KB0 + cb * (KA - KA0) / lam) / kappa0
-    return kappa, mu, out
+    KA, KA0, KB0 = det["A"]["K"], det["A"]["K0"], det["B"]["K0"]
+    return -KA / kappa0, -(KB0 + cb * (KA - KA0) / lam) / kappa0, det
 
 
 def theory_values(p):
+    """(kappa*_s, mu*_s) of the package's formulas at the parameters (IHS: the derived variant)."""
     from ..transport import coefficients
     xi = theory(p)[0]
     c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
     return float(c["kappa"][0]), float(c["mu"][0])
 
 
-def measure_heat(p, replicas=16, seed=0, t_fit=1.5, **kw):
-    """kappa*_s and mu*_s with 1-sigma errors from ``replicas`` independent replicas (jackknife over
-    replicas for the nonlinear estimator)."""
+def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, **kw):
+    """kappa*_s and mu*_s with 1-sigma errors from ``replicas`` replicas (jackknife over replicas of
+    the whole nonlinear estimator)."""
     p = check_sim_params(p)
     t0 = time.perf_counter()
-    runs = [replica(p, seed + 1000 * r, **kw) for r in range(replicas)]
+    bases, coll = steady_samples(p, replicas, seed)
+    runs = [replica(p, b, seed + 1000 * r + 1, **kw) for r, b in enumerate(bases)]
     t = runs[0][0]
     PA = np.array([r[1] for r in runs])
     PB = np.array([r[2] for r in runs])
-    coll = sum(r[3] for r in runs)
-    k, m, det = coefficients_from(t, PA.mean(0), PB.mean(0), p, t_fit)
+    coll += sum(r[3] for r in runs)
+    k, m, det = coefficients_from(t, PA, PB, p, s_head, s_fit)
     R = replicas
-    jk = np.array([coefficients_from(t, np.delete(PA, i, 0).mean(0), np.delete(PB, i, 0).mean(0), p, t_fit)[:2]
+    jk = np.array([coefficients_from(t, np.delete(PA, i, 0), np.delete(PB, i, 0), p, s_head, s_fit)[:2]
                    for i in range(R)])
     err = np.sqrt((R - 1) / R * np.sum((jk - jk.mean(0)) ** 2, axis=0))
     kth, mth = theory_values(p)
