@@ -245,6 +245,20 @@ def prepared(pops, u, eps, coef, base, stretch):
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 
 
+def couple(ref, other):
+    """``other``'s speeds given, rank for rank, to the directions of ``ref``'s particles: particle i of
+    the result has the direction of ref[i] and the speed of ``other`` of the same rank as |ref[i]|.
+    Both are isotropic samples, so the result is a sample of ``other``'s distribution (its speeds,
+    with directions independent of them), now paired with ``ref`` particle by particle: reflections
+    drawn with common uniforms for a pair then cost noise only through the pair's speed difference."""
+    r_ref = np.sqrt(np.sum(ref * ref, axis=1))
+    r_o = np.sort(np.sqrt(np.sum(other * other, axis=1)))
+    order = np.argsort(r_ref, kind="stable")
+    out = np.empty_like(ref)
+    out[order] = ref[order] * (r_o / np.where(r_ref[order] > 0, r_ref[order], 1.0))[:, None]
+    return out
+
+
 def spread_uniforms(vx, rng):
     """One uniform per particle, each uniform on [0, 1) (one random offset), but spread evenly among
     particles of similar v_x: the k-th particle in v_x order gets frac(U + k g), g the golden ratio
@@ -310,60 +324,97 @@ def steady_shape(p, v, seed, xi, t_relax=5.0):
 
 
 def shape_weights(p, delta, delta_s):
-    """Per-population weights (g0, h1, h2, s+, s-) of X = xi* dg/dxi* (fixed theta) and
-    Y = xi*_s dg/dxi*_s (along the steady states), and b with n dg/dn - g = -(1 - b) X - b Y.
-
-    h_k: the normal solution at T = e^{k delta} rescaled to T = 1, i.e. the shape at
-    ln xi* = -k (1+q) delta (one-sided, second order: X = (-3 g0 + 4 h1 - h2) / (2 h), h = -(1+q) delta);
-    s+-: steady states at xi*_s e^{+-delta_s} (Y = (s+ - s-) / (2 delta_s)). From (4.29.1) with
-    d/dxi*_s = d/dxi* + theta_s'(xi*_s) d/dtheta: b = theta_s / ((1+q) xi*_s theta_s')."""
+    """(b, h): ln xi* offset h = -(1+q) delta of the captured population h1 (the normal solution at
+    T = e^delta rescaled to T = 1), and b of n dg/dn - g = -(1 - b) X - b Y (from (4.29.1) with
+    d/dxi*_s = d/dxi* + theta_s'(xi*_s) d/dtheta along the steady states): b = theta_s / ((1+q) xi*_s theta_s').
+    X = xi* dg/dxi* (fixed theta) ~ (h1 - g0) / h (first order, one-sided: bias O(delta), measured in
+    docs/dsmc_heatflux.md); Y = xi*_s dg/dxi*_s ~ (s+ - s-) / (2 delta_s) (steady states)."""
     from ..transport import coefficients
     q1 = 1 + theta_q(p)
-    h = -q1 * delta
-    X = np.array([-3.0, 4.0, -1.0, 0.0, 0.0]) / (2 * h)
-    Y = np.array([0.0, 0.0, 0.0, 1.0, -1.0]) / (2 * delta_s)
     xi = theory(p)[0]
     e = 1e-4 * xi
 
     def th(x):
         return float(coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=x)["theta"][0])
     dth = (th(xi + e) - th(xi - e)) / (2 * e)
-    b = th(xi) / (q1 * xi * dth)
-    return X, Y, b
+    return th(xi) / (q1 * xi * dth), -q1 * delta
 
 
-def replica(p, base, seed, eps=0.004, delta=0.25, delta_s=0.1, t_end=2.5, dt=0.05, start=30.0):
-    """One replica from the steady sample ``base``: five populations of N/5 particles at T = 1 (g0: the
-    steady sample; h1, h2: normal solution of the same gas captured on its way down at T = e^{delta},
-    e^{2 delta}, from T0 = 1 + start (T - 1), rescaled to T = 1; s+-: steady states at xi*_s e^{+-delta_s}),
-    mixed by reflections into the A and B states (``prepared``), and the two relaxation pairs.
-    Returns (times, P_A, P_B, collisions) with P per unit eps, times in units 1/nu_s.
+def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0):
+    """A state f0 + eps X from coupled populations ("types"): types[k][i] is site i's particle of
+    population g_k, all with the same direction (``couple``). Site i takes type k with probability
+    w_k (1 + c_k eps v_x(i, 0)) (type 0 the reference; sum_k w_k c_k = 0, so these add up to 1), and
+    the chosen particle is reflected (v -> -v) with probability max(0, -e), e = c_k eps
+    (v_x(i, k) - v_x(i, 0)) - reflect eps v_x(i, k) (reflection at rate max(0, -e(v)) changes an even
+    density by e(v) g, exactly). Density: sum_k w_k g_k (1 + c_k eps v_x) - reflect eps v_x g.
+    Then v -> v - stretch eps v_x v (density change +stretch eps d(v_x v g)/dv) and v_x += eps (density
+    change -eps dg/dv_x). With several types, the reflections act on an odd density already; their
+    cross term, -(1/2) w_k c_k eps v_x |e|, is odd in eps and of relative size ~ c_k eps |e| / eps: keep
+    reflections out of the typed states with large c (they are used with one type, where they are exact). ``u``, ``u2``: uniforms per site, common to the +eps
+    and -eps states, so that the two differ only where a site's type differs (by a small speed
+    difference) or where a reflection differs."""
+    K, m = len(types), len(types[0])
+    vx0 = types[0][:, 0]
+    P = np.array([w[k] * (1 + c[k] * eps * vx0) for k in range(K)])
+    if P.min() < 0:
+        raise ValueError(f"type probabilities below 0: eps {eps:g} too large for coefficients {c}")
+    cum = np.cumsum(P, axis=0)
+    k = np.minimum(np.sum(u[None, :] >= cum[:-1], axis=0), K - 1) if K > 1 else np.zeros(m, int)
+    stack = np.stack(types)
+    v = stack[k, np.arange(m)].copy()
+    e = c[k] * eps * (v[:, 0] - vx0) - reflect * eps * v[:, 0]
+    flip = u2 < np.maximum(0.0, -e)
+    v[flip] *= -1.0
+    if stretch:
+        v -= stretch * eps * v[:, :1] * v
+    v[:, 0] += eps
+    return v
 
-    A = -v_x T dg/dT - dg/dv_x with T dg/dT = -(1/2) d(v g)/dv - (1+q) X g (4.14):
-    X_A = (1+q) v_x X g - (1/2) v_x g + (1/2) d(v_x v g)/dv - dg/dv_x.
-    B = -v_x (g + n dg/dn) - dg/dv_x with n dg/dn - g = -(1 - b) X g - b Y g (4.29.1):
-    X_B = v_x ((1 - b) X + b Y) g - v_x g - dg/dv_x."""
+
+def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0.04, t_end=2.5, dt=0.05,
+            start=30.0):
+    """One replica from the steady sample ``base`` (N particles at T = 1).
+
+    Populations at T = 1, coupled site by site to g0 = base (``couple``): h1 = the normal solution of
+    the same gas captured on its way down at T = e^delta (from T0 = 1 + start (e^delta - 1); fast modes
+    decay ~2.3x faster than the temperature mode: the residual is ~ start^-1.3), rescaled to T = 1
+    (its shape is that at ln xi* = h = -(1+q) delta); s+- = steady states at xi*_s e^+-delta_s.
+
+    A = -v_x T dg/dT - dg/dv_x, T dg/dT = -(1/2) d(v g)/dv - (1+q) X g (4.14), X ~ (h1 - g0)/h:
+        A_D = (1/2) v_x d(v g)/dv - dg/dv_x = (1/2) d(v_x v g)/dv - (1/2) v_x g - dg/dv_x: on g0 alone,
+        reflections, stretch and shift (exact, eps_direct); A_S = (1+q) v_x X g: types (g0, h1).
+    B = -v_x (g + n dg/dn) - dg/dv_x, n dg/dn - g = -(1 - b) X g - b Y g (4.29.1), Y ~ (s+ - s-)/(2 delta_s):
+        B_D = -v_x g - dg/dv_x (reflections and shift on g0), B_S = v_x ((1-b) X + b Y) g (types).
+    Returns (times, P_A, P_B, collisions), P per unit eps, times in units 1/nu_s."""
     rng = np.random.Generator(np.random.PCG64([seed, 11]))
-    m = p.particles // 5
+    n = p.particles
     xi = theory(p)[0]
-    pops, coll = [base[:m]], 0
-    for k in (1, 2):
-        w, _, c = capture(p, base[k * m:(k + 1) * m], seed * 16 + k, T_target=math.exp(k * delta), start=start)
-        pops.append(w * math.exp(-k * delta / 2))
-        coll += c
-    for k, sgn in ((3, 1), (4, -1)):
-        w, c = steady_shape(p, base[k * m:(k + 1) * m], seed * 16 + k, xi * math.exp(sgn * delta_s))
-        pops.append(w)
-        coll += c
-    X, Y, b = shape_weights(p, delta, delta_s)
+    g0 = base
+    w, _, coll = capture(p, base, seed * 16 + 1, T_target=math.exp(delta), start=start)
+    h1 = couple(g0, w * math.exp(-delta / 2))
+    sp, c1 = steady_shape(p, base, seed * 16 + 2, xi * math.exp(delta_s))
+    sm, c2 = steady_shape(p, base, seed * 16 + 3, xi * math.exp(-delta_s))
+    coll += c1 + c2
+    sp, sm = couple(g0, sp), couple(g0, sm)
+    b, h = shape_weights(p, delta, delta_s)
     q1 = 1 + theta_q(p)
-    u = np.concatenate([spread_uniforms(w[:, 0], rng) for w in pops])
-    states = {}
-    for name, coef, base_c, stretch in (("A", 5 * q1 * X, 0.5, 0.5), ("B", 5 * ((1 - b) * X + b * Y), 1.0, 0.0)):
-        states[name] = [prepared(pops, u, e, coef, base_c, stretch) for e in (eps, -eps)]
-    tA, PA, cA = relax_pair(p, *states["A"], seed * 16 + 9, t_end, dt)
-    tB, PB, cB = relax_pair(p, *states["B"], seed * 16 + 10, t_end, dt)
-    return tA, PA / eps, PB / eps, coll + cA + cB
+    u = spread_uniforms(g0[:, 0], rng)
+    u2 = rng.random(n)
+    one = (np.ones(1), np.zeros(1))
+    runs = {
+        "A_D": ([g0], *one, eps_direct, 0.5, 0.5),
+        "A_S": ([g0, h1], np.full(2, 0.5), np.array([-2 * q1 / h, 2 * q1 / h]), eps_types, 0.0, 0.0),
+        "B_D": ([g0], *one, eps_direct, 1.0, 0.0),
+        "B_S": ([g0, h1, sp, sm], np.full(4, 0.25),
+                np.array([-4 * (1 - b) / h, 4 * (1 - b) / h, 2 * b / delta_s, -2 * b / delta_s]), eps_types, 0.0, 0.0),
+    }
+    P = {}
+    for k, (name, (types, ww, c, eps, refl, stretch)) in enumerate(runs.items()):
+        pair = [typed_state(types, ww, c, e, refl, u, u2, stretch) for e in (eps, -eps)]
+        t, Pk, cc = relax_pair(p, *pair, seed * 16 + 9 + k, t_end, dt)
+        P[name] = Pk / eps
+        coll += cc
+    return t, P["A_D"] + P["A_S"], P["B_D"] + P["B_S"], coll
 
 
 def response_integrals(t, P, P_err, lam, s_head, s_fit):
