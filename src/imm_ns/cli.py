@@ -301,10 +301,13 @@ MAX_FORECAST_S = 86_400.0          # --accuracy targets forecast to take longer 
 @click.option("--cache", "cache", default=None, help=CACHE_HELP)
 @click.option("--resim", is_flag=True, help="Ignore a cached result (and any checkpoint).")
 @click.option("--format", "fmt", default="text", show_default=True, help="text or json.")
-@click.option("--quantity", default="a2", show_default=True, help="a2, or eta (shear viscosity by uniform shear flow "
-              "at a* = 0.1, 0.15, 0.2 extrapolated to 0; docs/dsmc_transport.md; cached like a2).")
+@click.option("--quantity", default="a2", show_default=True, help="a2; eta (shear viscosity by uniform shear flow "
+              "at a* = 0.1, 0.15, 0.2 extrapolated to 0; docs/dsmc_transport.md); kappa or mu (heat-flux coefficients "
+              "by relaxation of a prepared Chapman-Enskog state, docs/dsmc_heatflux.md; one run gives both). Cached.")
+@click.option("--replicas", default=None, help="kappa, mu: number of replicas (16 to 4096) [default: 32; with "
+              "--accuracy: as many as the target needs].")
 def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, scheme, dt, cache, resim, fmt,
-             quantity):
+             quantity, replicas):
     """DSMC of the homogeneous driven Boltzmann equation at one point; prints a2 +- error and the theory."""
     import json as _json
 
@@ -332,11 +335,20 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
         model=model, d=p.d, alpha=as_number(alpha, "--alpha"), xi=p.xi, beta=p.beta, q=0.5 if model == "ihs" else p.q,
         particles=as_number(particles, "--particles", integer=True), seed=as_number(seed, "--seed", integer=True),
         scheme=scheme, dt=None if dt is None else as_number(dt, "--dt")))
-    if quantity not in ("a2", "eta"):
-        raise InputError(f"--quantity: unknown or not yet measured quantity {quantity!r}; allowed: a2, eta "
-                         "(kappa, mu, eD: not implemented)")
+    if quantity not in ("a2", "eta", "kappa", "mu"):
+        raise InputError(f"--quantity: unknown or not yet measured quantity {quantity!r}; allowed: a2, eta, kappa, mu "
+                         "(eD: not implemented, docs/dsmc_heatflux.md)")
+    if replicas is not None and quantity not in ("kappa", "mu"):
+        raise InputError("--replicas: used with --quantity kappa or mu only")
     if quantity == "eta":
         return _simulate_eta(params, acc, ns, fmt, cache, resim)
+    if quantity in ("kappa", "mu"):
+        if ns is not None:
+            raise InputError(f"--samples: not used with --quantity {quantity} (see --replicas)")
+        nr = None if replicas is None else as_number(replicas, "--replicas", integer=True)
+        if nr is not None and not 16 <= nr <= 4096:
+            raise InputError(f"--replicas: expected an integer in [16, 4096], got {nr}")
+        return _simulate_heat(params, quantity, acc, nr, fmt, cache, resim)
     from .dsmc import cache as _cache
     if acc is None and quantity == "a2":       # a sample-count run: refuse what cannot finish in a day
         from .accuracy import seconds_per_collision
@@ -449,6 +461,47 @@ def _simulate_eta(params, acc, ns, fmt, cache=None, resim=False):
     click.echo(f"{params.model.upper()} d={params.d} alpha={params.alpha:g} xi*_s={params.xi}: eta*_s = {value:.5f} "
                f"+- {err:.1e}   theory ({'5.14' if params.model == 'imm' else 'b1'}) {th:.5f}   difference "
                f"{(value - th) / err:+.2f} sigma; {coll:.3e} collisions; {wall:.1f} s")
+    return 0
+
+
+def _simulate_heat(params, quantity, acc, replicas, fmt, cache=None, resim=False):
+    """``simulate --quantity kappa|mu``: kappa*_s or mu*_s +- 1 sigma (dsmc/heatflux.py), cached per point
+    and replica count. ``acc`` (absolute 1-sigma target): a 16-replica run first, then the replica count
+    its error says the target needs (at most 4096), run and cached in turn."""
+    import json as _json
+    import math
+
+    from .dsmc import heatflux
+    if params.scheme != "exact" or params.xi == "threshold" or params.beta == 0:
+        raise InputError(f"--quantity {quantity}: needs the exact scheme and a drag (beta > 0, a number for --xi); "
+                         "allowed: --scheme exact with beta > 0")
+    R = replicas or heatflux.DEFAULT_REPLICAS
+    if acc is not None:
+        R = replicas or 16
+        r = heatflux.cached_heat(params, R, folder=cache, resim=resim)
+        need = math.ceil(R * (r[quantity + "_err"] / acc) ** 2 * 1.1)
+        if need > R:
+            R = min(4096, max(need, 16))
+            r = heatflux.cached_heat(params, R, folder=cache, resim=resim)
+    else:
+        r = heatflux.cached_heat(params, R, folder=cache, resim=resim)
+    if r["cached"]:
+        click.echo("(cached result: the wall time shown is the original run's; --resim reruns)", err=True)
+    value, err, th = r[quantity], r[quantity + "_err"], r[quantity + "_theory"]
+    if acc is not None and err > acc:
+        click.echo(f"imm-ns: warning: error {err:.2g} above the target {acc:g} at {R} replicas", err=True)
+    out = {"quantity": quantity, "model": params.model, "d": params.d, "alpha": params.alpha, "value": value,
+           "error": err, "theory": th, "z": (value - th) / err, "xi_reached": r["xi_reached"],
+           "collisions": r["collisions"], "wall_s": r["wall_s"], "cached": r["cached"], "replicas": R,
+           "particles": params.particles}
+    if fmt == "json":
+        click.echo(_json.dumps(out, indent=1, sort_keys=True, allow_nan=False))
+        return 0
+    eq = {"kappa": ("5.15", "b2"), "mu": ("5.16", "b3")}[quantity][params.model == "ihs"]
+    name = {"kappa": "kappa*_s", "mu": "mu*_s"}[quantity]
+    click.echo(f"{params.model.upper()} d={params.d} alpha={params.alpha:g} xi*_s={params.xi}: {name} = {value:.5f} "
+               f"+- {err:.1e}   theory ({eq}) {th:.5f}   difference {(value - th) / err:+.2f} sigma; "
+               f"{R} replicas of N = {params.particles}; {r['collisions']:.3e} collisions; {r['wall_s']:.1f} s")
     return 0
 
 

@@ -106,4 +106,22 @@ def _simulated(scene, sim, cache, resim, workers, scheduler, described, report=N
                                "beta": params.beta, "xi": params.xi, "dsmc": True, "seed": m.seed,
                                "method": "uniform shear flow, a* -> 0 (docs/dsmc_transport.md)",
                                "simulator": r["sim_version"]}
+    heat_jobs = [j for j in jobs if j[2].quantity in ("kappa_ratio", "mu")]
+    if heat_jobs:
+        from .dsmc.heatflux import cached_heat
+        from .imm import thermal_conductivity_elastic
+        for stem, a, m, params in heat_jobs:
+            if params.beta == 0 or params.xi == "threshold":
+                raise InputError(f"{scene.source}: simulated {m.quantity} needs a drag: beta > 0 and a number for xi")
+            r = cached_heat(params, folder=cache, resim=resim, only_cached=(sim == "cache"), report=report)
+            if r is None:
+                raise missing(m, params, a)
+            ref = float(thermal_conductivity_elastic(params.d, float(params.xi))) if m.quantity == "kappa_ratio" else 1.0
+            key = "kappa" if m.quantity == "kappa_ratio" else "mu"
+            put(stem, a, {"": r[key] / ref, "_err": r[key + "_err"] / ref, "_xi_reached": r["xi_reached"],
+                          "_particles": params.particles, "_samples": r["replicas"]})
+            described[stem] = {"model": m.model, "quantity": m.quantity, "d": params.d, "q": params.q,
+                               "beta": params.beta, "xi": params.xi, "dsmc": True, "seed": m.seed,
+                               "method": "relaxation of a prepared Chapman-Enskog state (docs/dsmc_heatflux.md)",
+                               "replicas": r["replicas"], "simulator": r["sim_version"]}
     return out

@@ -477,6 +477,52 @@ def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, **kw):
                    for i in range(R)])
     err = np.sqrt((R - 1) / R * np.sum((jk - jk.mean(0)) ** 2, axis=0))
     kth, mth = theory_values(p)
-    return {"kappa": k, "kappa_err": float(err[0]), "mu": m, "mu_err": float(err[1]), "kappa_theory": kth,
+    T = float(np.mean([np.mean(np.sum(b * b, axis=1)) / p.d for b in bases]))
+    xi_reached = theory(p)[0] * T ** -(1 + theta_q(p))
+    return {"xi_reached": xi_reached, "T_s": T, "kappa": k, "kappa_err": float(err[0]), "mu": m, "mu_err": float(err[1]), "kappa_theory": kth,
             "mu_theory": mth, "details": det, "t": t, "PA": PA, "PB": PB, "collisions": int(coll),
             "wall_s": time.perf_counter() - t0, "replicas": R}
+
+
+DEFAULT_REPLICAS = 32
+
+
+def heat_key(params, replicas):
+    return "heat-" + params.key(quantity="heat", heat_version=HEAT_VERSION, replicas=int(replicas))
+
+
+def cached_heat(params, replicas=DEFAULT_REPLICAS, folder=None, resim=False, only_cached=False, report=None):
+    """:func:`measure_heat` of one point from the writable cache or the shipped results (checksummed
+    JSON ``heat-<key>.json``), else measured and stored. ``only_cached``: None instead of measuring.
+    Returns a dict with kappa, kappa_err, mu, mu_err, their theory values and z, xi_reached, collisions,
+    wall_s and ``cached`` (read, not measured; not stored)."""
+    import json
+
+    from ..records import atomic_write
+    from . import cache
+    from .simulate import SIM_VERSION
+    key = heat_key(params, replicas)
+    mine = cache.cache_dir(folder) / f"{key}.json"
+    pj = json.loads(json.dumps(asdict(params), default=str))
+    hit = cache.read_checked(mine.name, {"params": pj, "replicas": int(replicas)}, folder, resim,
+                             what="DSMC heat-flux entry")
+    if hit is not None:
+        return {**hit, "cached": True}
+    if only_cached:
+        return None
+    if report:
+        report(f"DSMC heat flux: {params.model.upper()} d={params.d} alpha={params.alpha:g} ({replicas} replicas of "
+               f"N = {params.particles})")
+    r = measure_heat(params, replicas=replicas, seed=params.seed)
+    det = {k: {kk: float(vv) for kk, vv in v.items()} for k, v in r["details"].items()}
+    body = {"sim_version": SIM_VERSION, "heat_version": HEAT_VERSION, "params": pj, "replicas": int(replicas),
+            "kappa": r["kappa"], "kappa_err": r["kappa_err"], "kappa_theory": r["kappa_theory"],
+            "mu": r["mu"], "mu_err": r["mu_err"], "mu_theory": r["mu_theory"],
+            "z_kappa": (r["kappa"] - r["kappa_theory"]) / r["kappa_err"],
+            "z_mu": (r["mu"] - r["mu_theory"]) / r["mu_err"], "xi_reached": r["xi_reached"],
+            "collisions": r["collisions"], "wall_s": r["wall_s"], "details": det,
+            "t": [float(x) for x in r["t"]], "P_A": [float(x) for x in r["PA"].mean(0)],
+            "P_B": [float(x) for x in r["PB"].mean(0)]}
+    entry = {**body, "checksum": cache.checksum(body)}
+    atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True, default=str) + "\n")
+    return {**entry, "cached": False}
