@@ -389,7 +389,7 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     rng = np.random.Generator(np.random.PCG64([seed, 11]))
     n = p.particles
     xi = theory(p)[0]
-    g0 = base
+    g0 = base / math.sqrt(float(np.mean(np.sum(base * base, axis=1))) / p.d)   # exactly T = 1, as every type
     w, _, coll = capture(p, base, seed * 16 + 1, T_target=math.exp(delta), start=start)
     h1 = couple(g0, w * math.exp(-delta / 2))
     sp, c1 = steady_shape(p, base, seed * 16 + 2, xi * math.exp(delta_s))
@@ -417,7 +417,7 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     return t, P["A_D"] + P["A_S"], P["B_D"] + P["B_S"], coll
 
 
-def response_integrals(t, P, P_err, lam, s_head, s_fit):
+def response_integrals(t, P, P_err, lam, s_head, s_fit, p0=None):
     """(int_0^inf e^{lam s} P ds, int_0^inf P ds, rate, amplitude): the trapezoid of the measured P on
     [0, s_head], beyond it the exponential a e^{-r (s - s_head)} fitted (weighted least squares, errors
     ``P_err``) on [s_head, s_fit]. NaN if r <= lam (the weighted integral would not converge)."""
@@ -425,7 +425,7 @@ def response_integrals(t, P, P_err, lam, s_head, s_fit):
     i = int(np.searchsorted(t, s_head - 1e-9))
     w = (t >= t[i] - 1e-12) & (t <= s_fit + 1e-9)
     x = t[w] - t[i]
-    (a, r), _ = curve_fit(lambda x, a, r: a * np.exp(-r * x), x, P[w], p0=(P[i], 1.5 * lam + 0.5),
+    (a, r), _ = curve_fit(lambda x, a, r: a * np.exp(-r * x), x, P[w], p0=p0 or (P[i], 1.5 * lam + 0.5),
                           sigma=P_err[w] + 1e-12 * np.max(np.abs(P)), maxfev=20000)
     head_w = np.trapezoid(np.exp(lam * t[: i + 1]) * P[: i + 1], t[: i + 1])
     head = np.trapezoid(P[: i + 1], t[: i + 1])
@@ -433,7 +433,7 @@ def response_integrals(t, P, P_err, lam, s_head, s_fit):
     return float(head_w + tail_w), float(head + a / r), float(r), float(a)
 
 
-def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5):
+def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5, start=None):
     """(kappa*, mu*, details) from the replica arrays PA, PB (R, len(t)), t in units 1/nu_s:
     -kappa = K_A, -mu = K_B0 + c_B (K_A - K_A0) / lam (docs/dsmc_heatflux.md), reduced by
     kappa_0 = d (d+2)^2 / (4 (d-1) nu_s) (m = n = T = 1)."""
@@ -443,9 +443,13 @@ def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5):
     det = {}
     for name, P in (("A", PA), ("B", PB)):
         m = P.mean(0)
-        e = P.std(0, ddof=1) / math.sqrt(R) if R > 1 else np.ones(P.shape[1])
-        K, K0, r, a = response_integrals(s, m, e, lam, s_head / nu, s_fit / nu)
-        det[name] = dict(K=K, K0=K0, rate=r / nu, amplitude=a, P0=float(m[0]))
+        if start is not None:                           # the full sample's weights: a smooth leave-one-out
+            e = np.asarray(start[name]["weights"])
+        else:
+            e = P.std(0, ddof=1) / math.sqrt(R) if R > 1 else np.ones(P.shape[1])
+        hint = None if start is None else (start[name]["amplitude"], start[name]["rate"] * nu)
+        K, K0, r, a = response_integrals(s, m, e, lam, s_head / nu, s_fit / nu, hint)
+        det[name] = dict(K=K, K0=K0, rate=r / nu, amplitude=a, P0=float(m[0]), weights=e)
     d = p.d
     kappa0 = d * (d + 2) ** 2 / (4 * (d - 1) * nu)
     KA, KA0, KB0 = det["A"]["K"], det["A"]["K0"], det["B"]["K0"]
@@ -473,8 +477,8 @@ def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, **kw):
     coll += sum(r[3] for r in runs)
     k, m, det = coefficients_from(t, PA, PB, p, s_head, s_fit)
     R = replicas
-    jk = np.array([coefficients_from(t, np.delete(PA, i, 0), np.delete(PB, i, 0), p, s_head, s_fit)[:2]
-                   for i in range(R)])
+    jk = np.array([coefficients_from(t, np.delete(PA, i, 0), np.delete(PB, i, 0), p, s_head, s_fit, det)[:2]
+                   for i in range(R)])          # each leave-one-out fit starts from the full fit
     err = np.sqrt((R - 1) / R * np.sum((jk - jk.mean(0)) ** 2, axis=0))
     kth, mth = theory_values(p)
     T = float(np.mean([np.mean(np.sum(b * b, axis=1)) / p.d for b in bases]))
@@ -514,7 +518,7 @@ def cached_heat(params, replicas=DEFAULT_REPLICAS, folder=None, resim=False, onl
         report(f"DSMC heat flux: {params.model.upper()} d={params.d} alpha={params.alpha:g} ({replicas} replicas of "
                f"N = {params.particles})")
     r = measure_heat(params, replicas=replicas, seed=params.seed)
-    det = {k: {kk: float(vv) for kk, vv in v.items()} for k, v in r["details"].items()}
+    det = {k: {kk: float(vv) for kk, vv in v.items() if kk != "weights"} for k, v in r["details"].items()}
     body = {"sim_version": SIM_VERSION, "heat_version": HEAT_VERSION, "params": pj, "replicas": int(replicas),
             "kappa": r["kappa"], "kappa_err": r["kappa_err"], "kappa_theory": r["kappa_theory"],
             "mu": r["mu"], "mu_err": r["mu_err"], "mu_theory": r["mu_theory"],
