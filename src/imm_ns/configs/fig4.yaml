@@ -11,3 +11,9 @@ series:
   - {model: imm, quantity: kappa_ratio, label: "IMM, Eq. (5.15)", style: {color: k, linestyle: "-"}}
   - {model: ihs, quantity: kappa_ratio, label: "IHS, Eq. (b2)", style: {color: k, linestyle: "--"}}
 axes: {xlabel: "$\\alpha$", ylabel: "$\\kappa^*_\\mathrm{s}/\\kappa^*_{\\mathrm{s},0}$"}
+# DSMC symbols (beyond the paper; circles IMM, squares IHS): kappa*_s and mu*_s from one run per point, the
+# relaxation of a prepared Chapman-Enskog state (docs/dsmc_heatflux.md), 32 replicas of N = 10^5; shipped
+# with imm-ns, else run and cached (Figs. 4 and 5 share the runs).
+simulated:
+  - {model: imm, quantity: kappa_ratio, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 21, label: "DSMC, IMM"}
+  - {model: ihs, quantity: kappa_ratio, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 22, label: "DSMC, IHS"}

@@ -11,3 +11,9 @@ series:
   - {model: imm, quantity: mu, label: "IMM, Eq. (5.16)", style: {color: k, linestyle: "-"}}
   - {model: ihs, quantity: mu, label: "IHS, Eq. (b3)", style: {color: k, linestyle: "--"}}
 axes: {xlabel: "$\\alpha$", ylabel: "$\\mu^*_\\mathrm{s}$"}
+# DSMC symbols (beyond the paper; circles IMM, squares IHS): kappa*_s and mu*_s from one run per point, the
+# relaxation of a prepared Chapman-Enskog state (docs/dsmc_heatflux.md), 32 replicas of N = 10^5; shipped
+# with imm-ns, else run and cached (Figs. 4 and 5 share the runs).
+simulated:
+  - {model: imm, quantity: mu, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 21, label: "DSMC, IMM"}
+  - {model: ihs, quantity: mu, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 22, label: "DSMC, IHS"}
