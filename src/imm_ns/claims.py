@@ -266,10 +266,81 @@ def dsmc_agreement(cache=None):
     return out
 
 
+def _z_summary(z, labels):
+    z = np.asarray(z, float)
+    w = int(np.argmax(np.abs(z)))
+    return (f"{len(z)} values; worst z = {z[w]:+.2f} ({labels[w]}); mean z^2 = {np.mean(z**2):.2f}; beyond 3 sigma: "
+            f"{', '.join(lab for lab, x in zip(labels, z) if abs(x) >= 3) or 'none'}")
+
+
+def transport_dsmc(cache=None):
+    """Beyond the paper's figures: its transport coefficients against DSMC measurements of them.
+
+    C15 (IMM, Sec. I: "we determine the exact forms of ... eta, kappa ... and mu"): the 14 validation points
+    of kappa*, mu* (dsmc/heatflux.py) and the IMM eta points of Fig. 3, by the z rule of C13. C16 (IHS,
+    Appendix B, first Sonine approximation, the dashed lines of Figs. 3-5): the IHS DSMC points of Figs. 3-5
+    by the same rule; a resolved difference is a finding about the approximation, reported with its size."""
+    from .dsmc.heatflux import cached_heat, validation_points
+    from .evaluate import evaluate
+    from .scene import load_builtin
+    check = "DSMC measurements of the coefficients themselves (docs/dsmc_transport.md, docs/dsmc_heatflux.md), " \
+            "judged by their replica-calibrated error bars: every |z| < 3 and mean z^2 < 2.2"
+    s15 = "the exact forms of eta*_s, kappa*_s and mu*_s of driven IMM, Eqs. (5.14)-(5.16)"
+    s16 = "the IHS coefficients eta*_s, kappa*_s, mu*_s of Appendix B (first Sonine approximation), Eqs. (b1)-(b3)"
+    cols, missing = {}, []
+    for fig in ("fig3", "fig4", "fig5"):
+        try:
+            cols[fig] = evaluate(load_builtin(fig), sim="cache", cache=cache)[0]
+        except MissingResultError as exc:
+            missing.append(str(exc))
+    z15, l15 = [], []
+    for p in validation_points():
+        r = cached_heat(p, folder=cache, only_cached=True)
+        if r is None:
+            missing.append(f"heat-flux validation point d={p.d} alpha={p.alpha:g} xi={p.xi:g} q={p.q:g}")
+            continue
+        for q_ in ("kappa", "mu"):
+            z15.append(r[f"z_{q_}"])
+            l15.append(f"{q_} d={p.d} alpha={p.alpha:g} xi={p.xi:g} q={p.q:g}")
+    z16, l16, rel16 = [], [], []
+    for model, zs, ls in (("imm", z15, l15), ("ihs", z16, l16)):
+        for fig, q_ in (("fig3", "eta_ratio"), ("fig4", "kappa_ratio"), ("fig5", "mu")):
+            if fig not in cols:
+                continue
+            c = cols[fig]
+            for d in (2, 3):
+                y, e = c.get(f"{q_}_dsmc_{model}_d{d}"), c.get(f"{q_}_dsmc_{model}_d{d}_err")
+                th = c.get(f"{q_}_{model}_d{d}")
+                if y is None or th is None:
+                    continue
+                k = np.isfinite(y)
+                for a, yy, ee, tt in zip(c["alpha"][k], y[k], e[k], th[k]):
+                    zs.append((yy - tt) / ee)
+                    ls.append(f"{q_} d={d} alpha={a:g}")
+                    if model == "ihs":
+                        rel16.append((abs(yy / tt - 1), f"{q_} d={d} alpha={a:g}: DSMC {yy:.4g} +- {ee:.2g}, "
+                                                         f"(b) {tt:.4g}"))
+    out = []
+    for cid, sentence, zs, ls in (("C15", s15, z15, l15), ("C16", s16, z16, l16)):
+        if missing and not zs:
+            out.append(Claim(cid, "Sec. I; Appendix B" if cid == "C16" else "Sec. I, Sec. V", sentence, check,
+                             "not checked: " + "; ".join(missing[:3]), None))
+            continue
+        ev = _z_summary(zs, ls)
+        ok = bool(np.all(np.abs(zs) < 3) and np.mean(np.square(zs)) < 2.2)
+        if cid == "C16" and rel16:
+            big = max(rel16)
+            ev += f"; largest relative difference {100 * big[0]:.1f} % ({big[1]})"
+        if missing:
+            ev += f" (incomplete: {len(missing)} inputs missing)"
+        out.append(Claim(cid, "Appendix B" if cid == "C16" else "Sec. I, Sec. V", sentence, check, ev, ok))
+    return out
+
+
 def ledger():
     return [threshold_values(), a2_magnitudes(), delta_difference(), ihs_lines_overlap(), viscosity_trend(),
             *conductivity_shape(), mu_small(), differences_grow(), elastic_limit(), free_cooling_limit(),
-            stochastic_limit(), *dsmc_agreement()]
+            stochastic_limit(), *dsmc_agreement(), *transport_dsmc()]
 
 
 def render(claims, fmt="text"):

@@ -294,7 +294,8 @@ MAX_FORECAST_S = 86_400.0          # --accuracy targets forecast to take longer 
 @click.option("--samples", default=None, help=f"Stop after this many samples, relaxation included (one per about "
               f"two collisions per particle; at least {MIN_SAMPLES}: an error bar needs 1000 after the relaxation) "
               f"[default without --accuracy: 2000].")
-@click.option("--particles", default="20000", show_default=True, help="Number of particles N (1000 to 2e7).")
+@click.option("--particles", default=None, help="Number of particles N (1000 to 2e7) [default: 20000; kappa, mu: "
+              "100000, where their error bars are calibrated].")
 @click.option("--seed", default="0", show_default=True, help="Random seed >= 0 (same seed, same numbers).")
 @click.option("--scheme", default="exact", show_default=True, help="exact, or split (naive baseline, needs --dt).")
 @click.option("--dt", default=None, help="Time step of the split scheme only, units of 1/nu_s (1e-4 to 1).")
@@ -333,7 +334,8 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
                          f"give an error bar), got {ns}")
     params = check_sim_params(SimParams(
         model=model, d=p.d, alpha=as_number(alpha, "--alpha"), xi=p.xi, beta=p.beta, q=0.5 if model == "ihs" else p.q,
-        particles=as_number(particles, "--particles", integer=True), seed=as_number(seed, "--seed", integer=True),
+        particles=as_number(particles or ("100000" if quantity in ("kappa", "mu") else "20000"), "--particles",
+                            integer=True), seed=as_number(seed, "--seed", integer=True),
         scheme=scheme, dt=None if dt is None else as_number(dt, "--dt")))
     if quantity not in ("a2", "eta", "kappa", "mu"):
         raise InputError(f"--quantity: unknown or not yet measured quantity {quantity!r}; allowed: a2, eta, kappa, mu "
@@ -475,6 +477,10 @@ def _simulate_heat(params, quantity, acc, replicas, fmt, cache=None, resim=False
     if params.scheme != "exact" or params.xi == "threshold" or params.beta == 0:
         raise InputError(f"--quantity {quantity}: needs the exact scheme and a drag (beta > 0, a number for --xi); "
                          "allowed: --scheme exact with beta > 0")
+    if params.particles < 100_000:
+        click.echo(f"imm-ns: warning: N = {params.particles} < 100000: the kappa, mu error bars are calibrated at "
+                   "N = 1e5 (at N = 2e4 the spread of independent runs was 1.9 error bars; docs/dsmc_heatflux.md)",
+                   err=True)
     R = replicas or heatflux.DEFAULT_REPLICAS
     if acc is not None:
         R = replicas or 16

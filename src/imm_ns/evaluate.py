@@ -108,12 +108,14 @@ def _simulated(scene, sim, cache, resim, workers, scheduler, described, report=N
                                "simulator": r["sim_version"]}
     heat_jobs = [j for j in jobs if j[2].quantity in ("kappa_ratio", "mu")]
     if heat_jobs:
-        from .dsmc.heatflux import cached_heat
+        from .dsmc.heatflux import cached_heat, cached_heat_many
         from .imm import thermal_conductivity_elastic
+        if sim != "cache":                  # the missing points first, in parallel (one process per point)
+            cached_heat_many([j[3] for j in heat_jobs], folder=cache, resim=resim, workers=workers, report=report)
         for stem, a, m, params in heat_jobs:
             if params.beta == 0 or params.xi == "threshold":
                 raise InputError(f"{scene.source}: simulated {m.quantity} needs a drag: beta > 0 and a number for xi")
-            r = cached_heat(params, folder=cache, resim=resim, only_cached=(sim == "cache"), report=report)
+            r = cached_heat(params, folder=cache, only_cached=True)
             if r is None:
                 raise missing(m, params, a)
             ref = float(thermal_conductivity_elastic(params.d, float(params.xi))) if m.quantity == "kappa_ratio" else 1.0

@@ -36,7 +36,7 @@ from .rng import seed_state
 from .simulate import (SimParams, attempt_schedule, check_sim_params, collision_frequency, count_chunk, particle_state,
                        theory, thermostat)
 
-HEAT_VERSION = 1
+HEAT_VERSION = 2
 
 
 @njit(cache=True)
@@ -133,7 +133,7 @@ class Gas:
         k = max(1, int(round(rate * duration)))
         t, self.F, coll, exc, gseen = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st,
                                                          self.p.alpha, self.gamma, self.xi2, self.p.model == "ihs",
-                                                         self.gmax)
+                                                         self.gmax, None, True)
         count_chunk(self, k, coll, exc, gseen)
         self.t = t
         self.T, self.m4, self.qx = self.measure()
@@ -436,24 +436,37 @@ def response_integrals(t, P, P_err, lam, s_head, s_fit, p0=None):
 def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5, start=None):
     """(kappa*, mu*, details) from the replica arrays PA, PB (R, len(t)), t in units 1/nu_s:
     -kappa = K_A, -mu = K_B0 + c_B (K_A - K_A0) / lam (docs/dsmc_heatflux.md), reduced by
-    kappa_0 = d (d+2)^2 / (4 (d-1) nu_s) (m = n = T = 1)."""
+    kappa_0 = d (d+2)^2 / (4 (d-1) nu_s) (m = n = T = 1).
+
+    A: trapezoid on [0, s_head], then the exponential a e^{-r (s - s_head)} fitted on [s_head, s_fit].
+    B: only the plain integral is needed: trapezoid on [0, s_fit], then a tail with the rate of A (the
+    slowest odd mode dominates both late) and the amplitude fitted on [s_head, s_fit] (a free rate for
+    P_B, which can be small and noisy, made the leave-one-out fits unstable)."""
     nu, lam, cb = rates(p)
     R = len(PA)
     s = t / nu
     det = {}
+    errs = {}
     for name, P in (("A", PA), ("B", PB)):
-        m = P.mean(0)
         if start is not None:                           # the full sample's weights: a smooth leave-one-out
-            e = np.asarray(start[name]["weights"])
+            errs[name] = np.asarray(start[name]["weights"])
         else:
-            e = P.std(0, ddof=1) / math.sqrt(R) if R > 1 else np.ones(P.shape[1])
-        hint = None if start is None else (start[name]["amplitude"], start[name]["rate"] * nu)
-        K, K0, r, a = response_integrals(s, m, e, lam, s_head / nu, s_fit / nu, hint)
-        det[name] = dict(K=K, K0=K0, rate=r / nu, amplitude=a, P0=float(m[0]), weights=e)
+            errs[name] = P.std(0, ddof=1) / math.sqrt(R) if R > 1 else np.ones(P.shape[1])
+    m = PA.mean(0)
+    hint = None if start is None else (start["A"]["amplitude"], start["A"]["rate"] * nu)
+    K, K0, r, a = response_integrals(s, m, errs["A"], lam, s_head / nu, s_fit / nu, hint)
+    det["A"] = dict(K=K, K0=K0, rate=r / nu, amplitude=a, P0=float(m[0]), weights=errs["A"])
+    mB = PB.mean(0)
+    i = int(np.searchsorted(s, s_head / nu - 1e-9))
+    j = int(np.searchsorted(s, s_fit / nu + 1e-9))
+    e = np.exp(-r * (s[i:j] - s[i]))
+    wts = 1.0 / (errs["B"][i:j] ** 2 + 1e-30)
+    aB = float(np.sum(wts * e * mB[i:j]) / np.sum(wts * e * e))
+    KB0 = float(np.trapezoid(mB[:j], s[:j]) + aB * math.exp(-r * (s[j - 1] - s[i])) / r)
+    det["B"] = dict(K0=KB0, rate=r / nu, amplitude=aB, P0=float(mB[0]), weights=errs["B"])
     d = p.d
     kappa0 = d * (d + 2) ** 2 / (4 * (d - 1) * nu)
-    KA, KA0, KB0 = det["A"]["K"], det["A"]["K0"], det["B"]["K0"]
-    return -KA / kappa0, -(KB0 + cb * (KA - KA0) / lam) / kappa0, det
+    return -K / kappa0, -(KB0 + cb * (K - K0) / lam) / kappa0, det
 
 
 def theory_values(p):
@@ -530,3 +543,52 @@ def cached_heat(params, replicas=DEFAULT_REPLICAS, folder=None, resim=False, onl
     entry = {**body, "checksum": cache.checksum(body)}
     atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True, default=str) + "\n")
     return {**entry, "cached": False}
+
+
+def validation_points():
+    """The issue-11 IMM validation set: d = 2, 3; alpha = 0.2, 0.5, 0.8; xi*_s = 0.62, 1; beta = q = 1/2
+    (12 points), plus q = 0 at (d = 3, alpha = 0.5, xi*_s = 1) and (d = 2, alpha = 0.2, xi*_s = 0.62);
+    N = 10^5, seeds 31, 32, ... (one per point)."""
+    pts = [(d, a, xi, 0.5) for d in (2, 3) for a in (0.2, 0.5, 0.8) for xi in (0.62, 1.0)]
+    pts += [(3, 0.5, 1.0, 0.0), (2, 0.2, 0.62, 0.0)]
+    return [SimParams("imm", d, a, xi, 0.5, q, particles=100_000, seed=31 + i) for i, (d, a, xi, q) in enumerate(pts)]
+
+
+def z_rule(z):
+    """The calibrated rule of the a2 validation (claims C13): every |z| < 3 and mean z^2 < 2.2."""
+    z = np.asarray(z, float)
+    return bool(np.all(np.abs(z) < 3) and np.mean(z**2) < 2.2)
+
+
+def _heat_worker(args):
+    p, folder, resim = args
+    return cached_heat(p, folder=folder, resim=resim)["cached"]
+
+
+def cached_heat_many(points, folder=None, resim=False, workers=None, report=None):
+    """:func:`cached_heat` for every point not yet cached (each point once, however many scenes ask),
+    ``workers`` processes at a time (default: 1; at most the number of cores and of points)."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+    todo, seen = [], set()
+    for p in points:
+        k = heat_key(p, DEFAULT_REPLICAS)
+        if k in seen:
+            continue
+        seen.add(k)
+        if resim or cached_heat(p, folder=folder, only_cached=True) is None:
+            todo.append(p)
+    if not todo:
+        return 0
+    w = max(1, min(int(workers or 1), len(todo), os.cpu_count() or 1))
+    if report:
+        report(f"DSMC heat flux: {len(todo)} points to run ({DEFAULT_REPLICAS} replicas each, about 45 s per point "
+               f"at N = 1e5), {w} at a time")
+    if w == 1:
+        for p in todo:
+            cached_heat(p, folder=folder, resim=resim, report=report)
+        return len(todo)
+    with ProcessPoolExecutor(w, mp_context=get_context("fork")) as ex:
+        list(ex.map(_heat_worker, [(p, folder, resim) for p in todo]))
+    return len(todo)

@@ -365,7 +365,7 @@ def rebase_clocks(s, F):
 
 
 @njit(cache=True)
-def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None):
+def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None, crn=None):
     """Process n_att attempts on the particle state ``s`` (n, d+1) from time t (F = exp(-gamma (t - t_ref))),
     d = len(dims) (see ``dims``).
 
@@ -381,6 +381,11 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     normals, if there is noise), then IMM: a direction sigma; IHS: a uniform for the acceptance
     |g|/g_max and, if accepted, a uniform and a direction for sigma from the hard-sphere kernel.
     The stream of each is the same however the attempts are split into chunks.
+
+    ``crn``: omitted or None (as above; pruned at compile time), or True (a separate compilation, for
+    runs differenced with common random numbers, dsmc/heatflux.py): IHS draws the uniform and the
+    direction for sigma on every attempt, accepted or not, so that two states that accept differently
+    keep drawing the same numbers for the same attempts (IMM draws a state-independent count anyway).
     Returns (t, F, collisions, majorant exceedances, max |g| seen).
     """
     n = s.shape[0]
@@ -448,14 +453,18 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             if gn > gseen:
                 gseen = gn
             w, S = uniform(S)
+            if crn is not None:
+                u, S = uniform(S)
+                S = unit_vector(S, perp, d)
             if w * gmax >= gn:
                 continue                                  # rejected attempt (thinning)
             if gn > gmax:
                 exceed += 1
             # sigma from the kernel Theta(s.g)(s.g): cos(theta) = x with density x (1-x^2)^((d-3)/2)
-            u, S = uniform(S)
+            if crn is None:
+                u, S = uniform(S)
+                S = unit_vector(S, perp, d)
             x = math.sqrt(1.0 - (u if d == 3 else u ** (2.0 / (d - 1))))
-            S = unit_vector(S, perp, d)
             dot = 0.0
             for c in range(d):
                 dot += perp[c] * g[c]
