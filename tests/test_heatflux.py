@@ -64,3 +64,78 @@ def test_prepared_state_is_exact_density_change():
     plus = hf.prepared(pops, u, 0.01, np.zeros(5), 0.0, 0.0)
     minus = hf.prepared(pops, u, -0.01, np.zeros(5), 0.0, 0.0)
     assert np.allclose((plus - minus)[:, 0], 0.02) and np.allclose((plus - minus)[:, 1:], 0.0)
+
+
+def test_validation_points_are_the_issue_set():
+    pts = hf.validation_points()
+    assert len(pts) == 14
+    assert {(p.d, p.alpha, p.xi) for p in pts if p.q == 0.5} == {(d, a, x) for d in (2, 3) for a in (0.2, 0.5, 0.8)
+                                                               for x in (0.62, 1.0)}
+    assert sum(p.q == 0.0 for p in pts) == 2 and all(p.beta == 0.5 and p.model == "imm" for p in pts)
+
+
+def test_shipped_validation_agrees_with_5_15_5_16_by_the_z_rule():
+    """The 14 shipped validation results (python benchmarks/dsmc_heat.py --validate --cache src/imm_ns/data/dsmc)
+    against the package's (5.15), (5.16) recomputed here; the z rule of the a2 validation (claims C13)."""
+    from imm_ns.transport import coefficients
+    z = []
+    for p in hf.validation_points():
+        r = hf.cached_heat(p, only_cached=True)
+        assert r is not None, f"validation point {p} not shipped"
+        c = coefficients("imm", [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=float(p.xi))
+        for q in ("kappa", "mu"):
+            assert r[q + "_err"] > 0
+            z.append((r[q] - float(c[q][0])) / r[q + "_err"])
+    assert hf.z_rule(z), z
+
+
+def test_crn_leaves_imm_draws_unchanged():
+    """The kernel option crn changes only IHS (IMM draws a state-independent count of numbers anyway)."""
+    from imm_ns.dsmc import kernel
+    from imm_ns.dsmc.rng import seed_state
+    from imm_ns.dsmc.simulate import particle_state
+    rng = np.random.default_rng(0)
+    out = []
+    for crn in (None, True):
+        s = particle_state(500, 3)
+        s[:, :3] = rng.standard_normal((500, 3)) if not out else out[0][1]
+        s[:, 3] = 1.0
+        v0 = s[:, :3].copy()
+        st = seed_state(5, 8)
+        r = kernel.exact_chunk(s, kernel.dims(3), 0.0, 1.0, 250.0, 2000, st, 0.5, 0.4, 1.0, False, 10.0, None, crn)
+        out.append((s.copy(), v0, r))
+    assert np.array_equal(out[0][0], out[1][0]) and out[0][2] == out[1][2]
+
+
+def test_cli_kappa_json_from_the_shipped_result(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from imm_ns.cli import main
+    p = hf.validation_points()[9]                      # d = 3, alpha = 0.5, xi = 1, q = 1/2
+    env = {"IMM_NS_CACHE": str(tmp_path)}
+    res = CliRunner().invoke(main, ["simulate", "--quantity", "kappa", "--model", "imm", "--d", "3", "--alpha", "0.5",
+                                    "--xi", "1", "--seed", str(p.seed), "--format", "json"], env=env)
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    for k in ("quantity", "value", "error", "theory", "xi_reached", "collisions", "wall_s"):
+        assert k in out
+    assert out["quantity"] == "kappa" and out["cached"] is True
+    assert abs(out["theory"] - 0.482557774278081) < 1e-12          # (5.15) at this point (test_imm checks it)
+    assert abs(out["value"] - out["theory"]) < 3 * out["error"]
+
+
+@pytest.mark.parametrize("args, msg", [
+    (["--quantity", "kappa", "--beta", "0", "--xi", "threshold"], "needs the exact scheme and a drag"),
+    (["--quantity", "a2", "--replicas", "20"], "--replicas: used with --quantity kappa or mu only"),
+    (["--quantity", "mu", "--samples", "2000"], "--samples: not used with --quantity mu"),
+    (["--quantity", "kappa", "--replicas", "3"], "--replicas: expected an integer in [16, 4096]"),
+    (["--quantity", "eD"], "allowed: a2, eta, kappa, mu"),
+])
+def test_cli_heat_bad_input(args, msg, tmp_path):
+    from click.testing import CliRunner
+
+    from imm_ns.cli import main
+    res = CliRunner().invoke(main, ["simulate", *args], env={"IMM_NS_CACHE": str(tmp_path)})
+    assert res.exit_code != 0 and msg in res.output, res.output

@@ -66,6 +66,42 @@ def dsmc_study(quick):
     return runs
 
 
+def transport_study(quick):
+    """DSMC transport coefficients (IMM d = 3, alpha = 1/2, xi*_s = 1, beta = q = 1/2, where (5.14)-(5.16) are
+    exact): error against wall time. eta*: the shear-flow runs to a relative target (dsmc/shear.py);
+    kappa*, mu*: one heat-flux run of R replicas (dsmc/heatflux.py), its estimator applied to the first
+    2, 4, 8, ... replicas, each with the wall time those replicas (and the steady run) took."""
+    from .dsmc import heatflux, shear
+    from .dsmc.simulate import SimParams
+    rows = []
+    p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=10_000, seed=17)
+    for rel in ((0.04,) if quick else (0.04, 0.02, 0.01, 0.005)):
+        r = shear.eta_to_accuracy(p, rel=rel)
+        rows.append(("eta", f"target {rel:g}", r["wall_s"], r["eta"], r["eta_err"], r["theory"]))
+    n, R = (20_000, 4) if quick else (100_000, 32)
+    hp = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=n, seed=17)
+    h = heatflux.measure_heat(hp, replicas=R, seed=17)
+    k = 2
+    while k <= R:
+        PA, PB = h["PA"][:k], h["PB"][:k]
+        kap, mu, det = heatflux.coefficients_from(h["t"], PA, PB, hp)
+        jk = np.array([heatflux.coefficients_from(h["t"], np.delete(PA, i, 0), np.delete(PB, i, 0), hp, 0.5, 2.5, det)[:2]
+                       for i in range(k)])
+        err = np.sqrt((k - 1) / k * np.sum((jk - jk.mean(0)) ** 2, axis=0))
+        wall = h["steady_wall_s"] * k / R + sum(h["replica_wall_s"][:k])
+        rows.append(("kappa", f"{k} replicas of N = {n}", wall, kap, float(err[0]), h["kappa_theory"]))
+        rows.append(("mu", f"{k} replicas of N = {n}", wall, mu, float(err[1]), h["mu_theory"]))
+        k *= 2
+    return rows
+
+
+def transport_table(rows):
+    lines = ["| coefficient | run | wall (s) | value | error (1 sigma) | exact | abs. error |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {q} | {v} | {w:.1f} | {x:.5f} | {e:.1e} ({100 * e / abs(x):.1f} %) | {t:.5f} | {abs(x - t):.1e} |"
+              for q, v, w, x, e, t in rows]
+    return "\n".join(lines)
+
+
 def numerics_study(quick=False):
     """Deterministic methods: error vs tolerance and time against a 50-digit reference."""
     import mpmath as mp
@@ -175,7 +211,7 @@ def predict(model, particles, accuracy, fits=None):
 
 
 OUTPUTS = ("accuracy_dsmc.csv", "accuracy_dsmc.png", "accuracy_numerics.csv", "accuracy_numerics.png",
-           "accuracy_parallel.csv", "accuracy_fit.json")
+           "accuracy_parallel.csv", "accuracy_fit.json", "accuracy_transport.csv")
 
 
 def seconds_per_collision(model, particles, fits=None):
@@ -374,8 +410,14 @@ def run_study(out="figures", quick=False):
     runs = dsmc_study(quick)
     num = numerics_study(quick)
     par = parallel_study(quick)
+    trans = transport_study(quick)
     fits = fit(runs)
     write_outputs(out, runs, num, par, fits)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["coefficient", "run", "wall_s", "value", "error", "exact"])
+    w.writerows([q, v, repr(float(t)), repr(float(x)), repr(float(e)), repr(float(th))] for q, v, t, x, e, th in trans)
+    atomic_write(Path(out) / "accuracy_transport.csv", buf.getvalue())
     # the fit measured here; the one `simulate --accuracy` uses ships with the package (FIT_FILE): copy
     # OUT/accuracy_fit.json over src/imm_ns/data/accuracy_fit.json to adopt it (never written from here)
     atomic_write(Path(out) / "accuracy_fit.json", json.dumps(fits, indent=1, sort_keys=True) + "\n")
@@ -386,5 +428,5 @@ def run_study(out="figures", quick=False):
     t1 = dict(par)[1]
     t2 = dict(par)[2]
     text += ["", f"parallel sweep of 4 DSMC points: 1 process {t1:.1f} s, 2 processes {t2:.1f} s, "
-             f"speed-up {t1 / t2:.2f}, efficiency {t1 / (2 * t2):.0%}"]
+             f"speed-up {t1 / t2:.2f}, efficiency {t1 / (2 * t2):.0%}", "", transport_table(trans)]
     return "\n".join(text) + "\n"

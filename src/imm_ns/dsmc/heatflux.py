@@ -483,7 +483,12 @@ def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, **kw):
     p = check_sim_params(p)
     t0 = time.perf_counter()
     bases, coll = steady_samples(p, replicas, seed)
-    runs = [replica(p, b, seed + 1000 * r + 1, **kw) for r, b in enumerate(bases)]
+    t_base = time.perf_counter() - t0
+    runs, walls = [], []
+    for r, b in enumerate(bases):
+        t1 = time.perf_counter()
+        runs.append(replica(p, b, seed + 1000 * r + 1, **kw))
+        walls.append(time.perf_counter() - t1)
     t = runs[0][0]
     PA = np.array([r[1] for r in runs])
     PB = np.array([r[2] for r in runs])
@@ -498,7 +503,7 @@ def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, **kw):
     xi_reached = theory(p)[0] * T ** -(1 + theta_q(p))
     return {"xi_reached": xi_reached, "T_s": T, "kappa": k, "kappa_err": float(err[0]), "mu": m, "mu_err": float(err[1]), "kappa_theory": kth,
             "mu_theory": mth, "details": det, "t": t, "PA": PA, "PB": PB, "collisions": int(coll),
-            "wall_s": time.perf_counter() - t0, "replicas": R}
+            "wall_s": time.perf_counter() - t0, "replicas": R, "steady_wall_s": t_base, "replica_wall_s": walls}
 
 
 DEFAULT_REPLICAS = 32
