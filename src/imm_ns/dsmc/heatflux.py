@@ -36,7 +36,7 @@ from .rng import seed_state
 from .simulate import (SimParams, attempt_schedule, check_sim_params, collision_frequency, count_chunk, particle_state,
                        theory, thermostat)
 
-HEAT_VERSION = 2
+HEAT_VERSION = 3
 
 
 @njit(cache=True)
@@ -372,41 +372,55 @@ def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0):
 
 
 def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0.04, t_end=2.5, dt=0.05,
-            start=30.0):
+            start=60.0, v_max=6.0):
     """One replica from the steady sample ``base`` (N particles at T = 1).
 
-    Populations at T = 1, coupled site by site to g0 = base (``couple``): h1 = the normal solution of
-    the same gas captured on its way down at T = e^delta (from T0 = 1 + start (e^delta - 1); fast modes
-    decay ~2.3x faster than the temperature mode: the residual is ~ start^-1.3), rescaled to T = 1
-    (its shape is that at ln xi* = h = -(1+q) delta); s+- = steady states at xi*_s e^+-delta_s.
+    Populations at T = 1, coupled site by site to g0 = base (``couple``): h_k (k = 1, 2) = the normal
+    solution of the same gas captured on its way down at T = e^{k delta} (from T0 = 1 + start (T - 1);
+    fast modes decay ~2.3x faster than the temperature mode: the residual is ~ start^-1.3), rescaled
+    to T = 1 (its shape is that at ln xi* = k h, h = -(1+q) delta); s+- = steady states at xi*_s e^+-delta_s.
+    X g = xi* dg/dxi* (fixed theta) ~ (-3 g0 + 4 h1 - h2) / (2 h) (one-sided, second order: the first-order
+    (h1 - g0)/h was measured to bias kappa* by +2.6 % per 0.1 of delta at d = 2, alpha = 0.2);
+    Y g = xi*_s dg/dxi*_s ~ (s+ - s-) / (2 delta_s).
 
-    A = -v_x T dg/dT - dg/dv_x, T dg/dT = -(1/2) d(v g)/dv - (1+q) X g (4.14), X ~ (h1 - g0)/h:
-        A_D = (1/2) v_x d(v g)/dv - dg/dv_x = (1/2) d(v_x v g)/dv - (1/2) v_x g - dg/dv_x: on g0 alone,
-        reflections, stretch and shift (exact, eps_direct); A_S = (1+q) v_x X g: types (g0, h1).
-    B = -v_x (g + n dg/dn) - dg/dv_x, n dg/dn - g = -(1 - b) X g - b Y g (4.29.1), Y ~ (s+ - s-)/(2 delta_s):
+    A = -v_x T dg/dT - dg/dv_x, T dg/dT = -(1/2) d(v g)/dv - (1+q) X g (4.14):
+        A_D = (1/2) d(v_x v g)/dv - (1/2) v_x g - dg/dv_x: on g0 alone, reflections, stretch and shift
+        (exact, eps_direct); A_S = (1+q) v_x X g: types (g0, h1, h2).
+    B = -v_x (g + n dg/dn) - dg/dv_x, n dg/dn - g = -(1 - b) X g - b Y g (4.29.1):
         B_D = -v_x g - dg/dv_x (reflections and shift on g0), B_S = v_x ((1-b) X + b Y) g (types).
-    Returns (times, P_A, P_B, collisions), P per unit eps, times in units 1/nu_s."""
+    The typed states use eps = min(eps_types, 0.9 / (v_max max|c_k|)): probabilities in [0, 1] for
+    |v_x| < v_max. Returns (times, P_A, P_B, collisions), P per unit eps, times in units 1/nu_s."""
     rng = np.random.Generator(np.random.PCG64([seed, 11]))
     n = p.particles
     xi = theory(p)[0]
     g0 = base / math.sqrt(float(np.mean(np.sum(base * base, axis=1))) / p.d)   # exactly T = 1, as every type
-    w, _, coll = capture(p, base, seed * 16 + 1, T_target=math.exp(delta), start=start)
-    h1 = couple(g0, w * math.exp(-delta / 2))
-    sp, c1 = steady_shape(p, base, seed * 16 + 2, xi * math.exp(delta_s))
-    sm, c2 = steady_shape(p, base, seed * 16 + 3, xi * math.exp(-delta_s))
+    hs, coll = [], 0
+    for k in (1, 2):
+        w, _, c = capture(p, base, seed * 16 + k, T_target=math.exp(k * delta), start=start)
+        hs.append(couple(g0, w * math.exp(-k * delta / 2)))
+        coll += c
+    sp, c1 = steady_shape(p, base, seed * 16 + 3, xi * math.exp(delta_s))
+    sm, c2 = steady_shape(p, base, seed * 16 + 4, xi * math.exp(-delta_s))
     coll += c1 + c2
     sp, sm = couple(g0, sp), couple(g0, sm)
     b, h = shape_weights(p, delta, delta_s)
     q1 = 1 + theta_q(p)
+    X3 = np.array([-3.0, 4.0, -1.0]) / (2 * h)
     u = spread_uniforms(g0[:, 0], rng)
     u2 = rng.random(n)
     one = (np.ones(1), np.zeros(1))
+    def typed(coef):
+        """Weights w_k = |coef_k| / sum |coef| and c_k = coef_k / w_k = sign(coef_k) sum |coef|: the largest
+        |c_k| (which bounds eps) is then the smallest possible, sum |coef|."""
+        tot = float(np.sum(np.abs(coef)))
+        return np.abs(coef) / tot, np.sign(coef) * tot, min(eps_types, 0.9 / (v_max * tot))
+    wA, cA, eA = typed(q1 * X3)
+    wB, cB, eB = typed(np.concatenate([(1 - b) * X3, b * np.array([1.0, -1.0]) / (2 * delta_s)]))
     runs = {
         "A_D": ([g0], *one, eps_direct, 0.5, 0.5),
-        "A_S": ([g0, h1], np.full(2, 0.5), np.array([-2 * q1 / h, 2 * q1 / h]), eps_types, 0.0, 0.0),
+        "A_S": ([g0, *hs], wA, cA, eA, 0.0, 0.0),
         "B_D": ([g0], *one, eps_direct, 1.0, 0.0),
-        "B_S": ([g0, h1, sp, sm], np.full(4, 0.25),
-                np.array([-4 * (1 - b) / h, 4 * (1 - b) / h, 2 * b / delta_s, -2 * b / delta_s]), eps_types, 0.0, 0.0),
+        "B_S": ([g0, *hs, sp, sm], wB, cB, eB, 0.0, 0.0),
     }
     P = {}
     for k, (name, (types, ww, c, eps, refl, stretch)) in enumerate(runs.items()):
