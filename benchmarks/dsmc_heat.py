@@ -43,6 +43,30 @@ def validate(folder, workers, resim=False):
     return z_rule(zs)
 
 
+def ihs_report(folder):
+    """IHS: DSMC kappa*, mu* at the points of Figs. 4-5 (from the cache or the shipped results) against
+    Appendix B, derived and printed variants (docs/errata.md)."""
+    from imm_ns.dsmc.heatflux import cached_heat
+    from imm_ns.dsmc.simulate import SimParams
+    from imm_ns.transport import coefficients
+    print("| d | alpha | kappa* DSMC | (b2) derived | z | (b2) printed | z | mu* DSMC | (b3) derived | z | (b3) printed | z |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for d in (2, 3):
+        for i, a in enumerate((0.2, 0.4, 0.6, 0.8)):
+            p = SimParams("ihs", d, a, 1.0, 0.5, 0.5, particles=100_000, seed=22 + i)
+            r = cached_heat(p, folder=folder, only_cached=True)
+            if r is None:
+                print(f"| {d} | {a} | (not cached) |")
+                continue
+            row = [f"{d}", f"{a:g}"]
+            for q in ("kappa", "mu"):
+                der = float(coefficients("ihs", [a], d=d, xi=1.0)[q][0])
+                pri = float(coefficients("ihs", [a], d=d, xi=1.0, variant="printed")[q][0])
+                v, e = r[q], r[q + "_err"]
+                row += [f"{v:.4f} +- {e:.4f}", f"{der:.4f}", f"{(v - der) / e:+.2f}", f"{pri:.4f}", f"{(v - pri) / e:+.2f}"]
+            print("| " + " | ".join(row) + " |")
+
+
 def benchmark():
     from imm_ns.dsmc import heatflux as hf
     from imm_ns.dsmc.simulate import SimParams, Simulation
@@ -68,10 +92,13 @@ def benchmark():
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--validate", action="store_true")
+    ap.add_argument("--ihs", action="store_true", help="IHS DSMC at Figs. 4-5's points vs Appendix B (cached only)")
     ap.add_argument("--cache", default=None)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--resim", action="store_true")
     a = ap.parse_args()
     if a.validate:
         sys.exit(0 if validate(a.cache, a.workers, a.resim) else 1)
+    if a.ihs:
+        sys.exit(ihs_report(a.cache))
     benchmark()

@@ -15,12 +15,14 @@ DOC = Path(__file__).parents[1] / "docs" / "claims.md"
 
 def test_ledger_covers_the_statements():
     claims = ledger()
-    assert [c.id for c in claims] == [f"C{k}" for k in range(1, 15)]
+    assert [c.id for c in claims] == [f"C{k}" for k in range(1, 17)]
     for c in claims:
         assert c.sentence and c.check and c.evidence and isinstance(c.holds, bool)
     by_id = {c.id: c for c in claims}
     # limits that the independent tests establish must hold here too
     assert by_id["C10"].holds and by_id["C11"].holds and by_id["C5"].holds and by_id["C13"].holds
+    # the IMM transport coefficients measured by DSMC (14 heat-flux validation points, Fig. 3's eta)
+    assert by_id["C15"].holds and "worst z" in by_id["C15"].evidence and "values;" in by_id["C15"].evidence
     # IHS DSMC vs (b7) judged by the error bars: resolved at alpha = 0.1, 0.2 (4-7 sigma), the worst z shown
     assert not by_id["C14"].holds and "worst z = +6.79 at alpha = 0.2" in by_id["C14"].evidence
     # findings documented in docs/errata.md / docs/claims.md
@@ -51,8 +53,9 @@ def test_missing_evidence_is_not_a_failure(monkeypatch):
     claims = ledger()
     by_id = {c.id: c for c in claims}
     assert by_id["C13"].holds is None and by_id["C14"].holds is None
-    assert "not checked" in by_id["C13"].evidence
+    assert by_id["C15"].holds is None and by_id["C16"].holds is None
+    assert "not checked" in by_id["C13"].evidence and "not checked" in by_id["C15"].evidence
     text = render(claims)
     assert "C13 [NOT CHECKED]" in text
     n_hold = sum(c.holds is True for c in claims)
-    assert text.rstrip().endswith(f"{n_hold} of 12 claims hold (2 could not be checked: their evidence is missing)")
+    assert text.rstrip().endswith(f"{n_hold} of 12 claims hold (4 could not be checked: their evidence is missing)")
