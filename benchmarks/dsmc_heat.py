@@ -32,10 +32,11 @@ def validate(folder, workers, resim=False):
     zs = []
     for p, r in zip(pts, rows):
         zk, zm = r["z_kappa"], r["z_mu"]
-        zs += [zk, zm]
+        zs += [zk, zm, r["z_eD"]]
         print(f"{p.d:>2} {p.alpha:>5.2f} {p.xi:>5.2f} {p.q:>4.1f} | {r['kappa']:8.4f} {r['kappa_err']:7.4f} "
               f"{r['kappa_theory']:8.4f} {zk:+6.2f} | {r['mu']:8.5f} {r['mu_err']:7.5f} {r['mu_theory']:8.5f} "
-              f"{zm:+6.2f} | {r['wall_s']:6.1f}")
+              f"{zm:+6.2f} | eD {r['eD']:8.5f} +- {r['eD_err']:.5f} (5.17) {r['eD_theory']:8.5f} {r['z_eD']:+6.2f} | "
+              f"{r['wall_s']:6.1f}")
     zs = np.array(zs)
     print(f"{len(pts)} points, {len(zs)} coefficients: max |z| = {np.max(np.abs(zs)):.2f}, mean z^2 = "
           f"{np.mean(zs**2):.2f}, sum z^2 = {np.sum(zs**2):.1f}; rule (every |z| < 3, mean z^2 < 2.2): "
@@ -49,8 +50,9 @@ def ihs_report(folder):
     from imm_ns.dsmc.heatflux import cached_heat
     from imm_ns.dsmc.simulate import SimParams
     from imm_ns.transport import coefficients
-    print("| d | alpha | kappa* DSMC | (b2) derived | z | (b2) printed | z | mu* DSMC | (b3) derived | z | (b3) printed | z |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| d | alpha | kappa* DSMC | (b2) derived | z | (b2) printed | z | mu* DSMC | (b3) derived | z | (b3) printed | z "
+          "| e_D* DSMC | (b4) derived | z | (b4) printed | z |")
+    print("|---" * 17 + "|")
     for d in (2, 3):
         for i, a in enumerate((0.2, 0.4, 0.6, 0.8)):
             p = SimParams("ihs", d, a, 1.0, 0.5, 0.5, particles=100_000, seed=22 + i)
@@ -59,7 +61,7 @@ def ihs_report(folder):
                 print(f"| {d} | {a} | (not cached) |")
                 continue
             row = [f"{d}", f"{a:g}"]
-            for q in ("kappa", "mu"):
+            for q in ("kappa", "mu", "eD"):
                 der = float(coefficients("ihs", [a], d=d, xi=1.0)[q][0])
                 pri = float(coefficients("ihs", [a], d=d, xi=1.0, variant="printed")[q][0])
                 v, e = r[q], r[q + "_err"]

@@ -18,6 +18,18 @@ def run():
     return p, hf.measure_heat(p, replicas=12, seed=3)
 
 
+def test_divergence_source_has_the_exact_fourth_moment(run):
+    """<v^4, D> of the prepared isotropic state: -d(d+2)[(2(1+q)/d + 1) xi* Delta + theta/(1+q) da2/dtheta]
+    (from (4.29), (4.14), (4.29.1); 2 d (d+2) e_D* (nu_4|0* + 4 gamma*) by (5.17))."""
+    p, r = run
+    c = coefficients("imm", [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=float(p.xi))
+    xd, tt = float(p.xi) * float(c["Delta"][0]), float(c["theta_term"][0])
+    exact = -p.d * (p.d + 2) * ((2 * (1 + p.q) / p.d + 1) * xd + tt)
+    P = r["PD"][:, 0]
+    err = P.std(ddof=1) / math.sqrt(len(P))
+    assert abs(P.mean() - exact) < 4 * err + 1e-12, (P.mean(), exact, err)
+
+
 def _exact_sources(p):
     c = coefficients("imm", [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=float(p.xi))
     a2, xd, tt = float(c["a2"][0]), float(p.xi) * float(c["Delta"][0]), float(c["theta_term"][0])
@@ -46,9 +58,9 @@ def test_heat_flux_relaxes_at_nu21_plus_3gamma(run):
     assert abs(measured - rate) < 0.08 * rate, (measured, rate)
 
 
-def test_kappa_mu_agree_with_5_15_5_16(run):
+def test_kappa_mu_eD_agree_with_5_15_to_5_17(run):
     p, r = run
-    for q in ("kappa", "mu"):
+    for q in ("kappa", "mu", "eD"):
         assert r[q + "_err"] > 0
         assert abs(r[q] - r[q + "_theory"]) < 4 * r[q + "_err"], (q, r[q], r[q + "_theory"], r[q + "_err"])
 
@@ -83,10 +95,10 @@ def test_shipped_validation_agrees_with_5_15_5_16_by_the_z_rule():
         r = hf.cached_heat(p, only_cached=True)
         assert r is not None, f"validation point {p} not shipped"
         c = coefficients("imm", [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=float(p.xi))
-        for q in ("kappa", "mu"):
+        for q in ("kappa", "mu", "eD"):
             assert r[q + "_err"] > 0
             z.append((r[q] - float(c[q][0])) / r[q + "_err"])
-    assert hf.z_rule(z), z
+    assert len(z) == 42 and hf.z_rule(z), z
 
 
 def test_crn_leaves_imm_draws_unchanged():
@@ -128,10 +140,10 @@ def test_cli_kappa_json_from_the_shipped_result(tmp_path):
 
 @pytest.mark.parametrize("args, msg", [
     (["--quantity", "kappa", "--beta", "0", "--xi", "threshold"], "needs the exact scheme and a drag"),
-    (["--quantity", "a2", "--replicas", "20"], "--replicas: used with --quantity kappa or mu only"),
+    (["--quantity", "a2", "--replicas", "20"], "--replicas: used with --quantity kappa, mu or eD only"),
     (["--quantity", "mu", "--samples", "2000"], "--samples: not used with --quantity mu"),
     (["--quantity", "kappa", "--replicas", "3"], "--replicas: expected an integer in [16, 4096]"),
-    (["--quantity", "eD"], "allowed: a2, eta, kappa, mu"),
+    (["--quantity", "e_D"], "allowed: a2, eta, kappa, mu, eD"),
 ])
 def test_cli_heat_bad_input(args, msg, tmp_path):
     from click.testing import CliRunner

@@ -84,13 +84,15 @@ def transport_study(quick):
     k = 2
     while k <= R:
         PA, PB = h["PA"][:k], h["PB"][:k]
-        kap, mu, det = heatflux.coefficients_from(h["t"], PA, PB, hp)
-        jk = np.array([heatflux.coefficients_from(h["t"], np.delete(PA, i, 0), np.delete(PB, i, 0), hp, 0.5, 2.5, det)[:2]
-                       for i in range(k)])
+        PD = h["PD"][:k]
+        kap, mu, eD, det = heatflux.coefficients_from(h["t"], PA, PB, hp, PD=PD)
+        jk = np.array([heatflux.coefficients_from(h["t"], np.delete(PA, i, 0), np.delete(PB, i, 0), hp, 0.5, 2.5, det,
+                                                  np.delete(PD, i, 0))[:3] for i in range(k)])
         err = np.sqrt((k - 1) / k * np.sum((jk - jk.mean(0)) ** 2, axis=0))
         wall = h["steady_wall_s"] * k / R + sum(h["replica_wall_s"][:k])
         rows.append(("kappa", f"{k} replicas of N = {n}", wall, kap, float(err[0]), h["kappa_theory"]))
         rows.append(("mu", f"{k} replicas of N = {n}", wall, mu, float(err[1]), h["mu_theory"]))
+        rows.append(("eD", f"{k} replicas of N = {n}", wall, eD, float(err[2]), h["eD_theory"]))
         k *= 2
     return rows
 

@@ -304,7 +304,8 @@ MAX_FORECAST_S = 86_400.0          # --accuracy targets forecast to take longer 
 @click.option("--format", "fmt", default="text", show_default=True, help="text or json.")
 @click.option("--quantity", default="a2", show_default=True, help="a2; eta (shear viscosity by uniform shear flow "
               "at a* = 0.1, 0.15, 0.2 extrapolated to 0; docs/dsmc_transport.md); kappa or mu (heat-flux coefficients "
-              "by relaxation of a prepared Chapman-Enskog state, docs/dsmc_heatflux.md; one run gives both). Cached.")
+              "by relaxation of a prepared Chapman-Enskog state, docs/dsmc_heatflux.md); eD (the same runs, the <v^4> "
+              "relaxation of the divergence source D); one run gives kappa, mu and eD. Cached.")
 @click.option("--replicas", default=None, help="kappa, mu: number of replicas (16 to 4096) [default: 32; with "
               "--accuracy: as many as the target needs].")
 def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, scheme, dt, cache, resim, fmt,
@@ -334,17 +335,16 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
                          f"give an error bar), got {ns}")
     params = check_sim_params(SimParams(
         model=model, d=p.d, alpha=as_number(alpha, "--alpha"), xi=p.xi, beta=p.beta, q=0.5 if model == "ihs" else p.q,
-        particles=as_number(particles or ("100000" if quantity in ("kappa", "mu") else "20000"), "--particles",
+        particles=as_number(particles or ("100000" if quantity in ("kappa", "mu", "eD") else "20000"), "--particles",
                             integer=True), seed=as_number(seed, "--seed", integer=True),
         scheme=scheme, dt=None if dt is None else as_number(dt, "--dt")))
-    if quantity not in ("a2", "eta", "kappa", "mu"):
-        raise InputError(f"--quantity: unknown or not yet measured quantity {quantity!r}; allowed: a2, eta, kappa, mu "
-                         "(eD: not implemented, docs/dsmc_heatflux.md)")
-    if replicas is not None and quantity not in ("kappa", "mu"):
-        raise InputError("--replicas: used with --quantity kappa or mu only")
+    if quantity not in ("a2", "eta", "kappa", "mu", "eD"):
+        raise InputError(f"--quantity: unknown quantity {quantity!r}; allowed: a2, eta, kappa, mu, eD")
+    if replicas is not None and quantity not in ("kappa", "mu", "eD"):
+        raise InputError("--replicas: used with --quantity kappa, mu or eD only")
     if quantity == "eta":
         return _simulate_eta(params, acc, ns, fmt, cache, resim)
-    if quantity in ("kappa", "mu"):
+    if quantity in ("kappa", "mu", "eD"):
         if ns is not None:
             raise InputError(f"--samples: not used with --quantity {quantity} (see --replicas)")
         nr = None if replicas is None else as_number(replicas, "--replicas", integer=True)
@@ -467,7 +467,7 @@ def _simulate_eta(params, acc, ns, fmt, cache=None, resim=False):
 
 
 def _simulate_heat(params, quantity, acc, replicas, fmt, cache=None, resim=False):
-    """``simulate --quantity kappa|mu``: kappa*_s or mu*_s +- 1 sigma (dsmc/heatflux.py), cached per point
+    """``simulate --quantity kappa|mu|eD``: kappa*_s, mu*_s or e_D* +- 1 sigma (dsmc/heatflux.py), cached per point
     and replica count. ``acc`` (absolute 1-sigma target): a 16-replica run first, then the replica count
     its error says the target needs (at most 4096), run and cached in turn."""
     import json as _json
@@ -503,8 +503,8 @@ def _simulate_heat(params, quantity, acc, replicas, fmt, cache=None, resim=False
     if fmt == "json":
         click.echo(_json.dumps(out, indent=1, sort_keys=True, allow_nan=False))
         return 0
-    eq = {"kappa": ("5.15", "b2"), "mu": ("5.16", "b3")}[quantity][params.model == "ihs"]
-    name = {"kappa": "kappa*_s", "mu": "mu*_s"}[quantity]
+    eq = {"kappa": ("5.15", "b2"), "mu": ("5.16", "b3"), "eD": ("5.17", "b4")}[quantity][params.model == "ihs"]
+    name = {"kappa": "kappa*_s", "mu": "mu*_s", "eD": "e_D*"}[quantity]
     click.echo(f"{params.model.upper()} d={params.d} alpha={params.alpha:g} xi*_s={params.xi}: {name} = {value:.5f} "
                f"+- {err:.1e}   theory ({eq}) {th:.5f}   difference {(value - th) / err:+.2f} sigma; "
                f"{R} replicas of N = {params.particles}; {r['collisions']:.3e} collisions; {r['wall_s']:.1f} s")

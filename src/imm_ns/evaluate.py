@@ -106,7 +106,7 @@ def _simulated(scene, sim, cache, resim, workers, scheduler, described, report=N
                                "beta": params.beta, "xi": params.xi, "dsmc": True, "seed": m.seed,
                                "method": "uniform shear flow, a* -> 0 (docs/dsmc_transport.md)",
                                "simulator": r["sim_version"]}
-    heat_jobs = [j for j in jobs if j[2].quantity in ("kappa_ratio", "mu")]
+    heat_jobs = [j for j in jobs if j[2].quantity in ("kappa_ratio", "mu", "eD")]
     if heat_jobs:
         from .dsmc.heatflux import cached_heat, cached_heat_many
         from .imm import thermal_conductivity_elastic
@@ -119,7 +119,7 @@ def _simulated(scene, sim, cache, resim, workers, scheduler, described, report=N
             if r is None:
                 raise missing(m, params, a)
             ref = float(thermal_conductivity_elastic(params.d, float(params.xi))) if m.quantity == "kappa_ratio" else 1.0
-            key = "kappa" if m.quantity == "kappa_ratio" else "mu"
+            key = {"kappa_ratio": "kappa", "mu": "mu", "eD": "eD"}[m.quantity]
             put(stem, a, {"": r[key] / ref, "_err": r[key + "_err"] / ref, "_xi_reached": r["xi_reached"],
                           "_particles": params.particles, "_samples": r["replicas"]})
             described[stem] = {"model": m.model, "quantity": m.quantity, "d": params.d, "q": params.q,

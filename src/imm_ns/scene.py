@@ -243,7 +243,7 @@ def _pair(value, where, *, kind):
     return (lo, hi)
 
 
-SIM_QUANTITIES = ("a2", "eta_ratio", "kappa_ratio", "mu")   # what the DSMC measures: a2; eta*_s/eta*_s0 by shear
+SIM_QUANTITIES = ("a2", "eta_ratio", "kappa_ratio", "mu", "eD")   # what the DSMC measures: a2; eta*_s/eta*_s0 by shear
 #                                                          flow; kappa*_s/kappa*_s0, mu*_s by heat-flux relaxation
 LEGEND_LOCS = ("best", "upper right", "upper left", "lower left", "lower right", "right", "center left",
                "center right", "lower center", "upper center", "center")

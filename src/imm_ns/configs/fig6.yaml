@@ -11,3 +11,8 @@ series:
   - {model: imm, quantity: eD, label: "IMM, Eq. (5.17)", style: {color: k, linestyle: "-"}}
   - {model: ihs, quantity: eD, label: "IHS, Eq. (b11)", style: {color: k, linestyle: "--"}}
 axes: {xlabel: "$\\alpha$", ylabel: "$e^*_D$"}
+# DSMC symbols (beyond the paper; circles IMM, squares IHS): e_D* from the runs of Figs. 4-5 (the <v^4>
+# relaxation of the divergence source D, docs/dsmc_heatflux.md); shipped, else run and cached.
+simulated:
+  - {model: imm, quantity: eD, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 21, label: "DSMC, IMM"}
+  - {model: ihs, quantity: eD, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 22, label: "DSMC, IHS"}

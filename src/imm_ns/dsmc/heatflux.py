@@ -36,7 +36,7 @@ from .rng import seed_state
 from .simulate import (SimParams, attempt_schedule, check_sim_params, collision_frequency, count_chunk, particle_state,
                        theory, thermostat)
 
-HEAT_VERSION = 3
+HEAT_VERSION = 4
 
 
 @njit(cache=True)
@@ -276,6 +276,7 @@ def relax_pair(p, v_pos, v_neg, seed, t_end, dt):
     both follows their mean temperature). Divided by eps by the caller."""
     a, b = Gas(p, v_pos, seed), Gas(p, v_neg, seed)
     out = [(a.qx - b.qx) / 2]
+    m4 = [(a.m4 - b.m4) / 2]
     times = [0.0]
     nu = collision_frequency(p.model, p.d, p.q, 1.0)
     n_steps = int(round(t_end / dt))
@@ -287,9 +288,10 @@ def relax_pair(p, v_pos, v_neg, seed, t_end, dt):
         a.advance(dt / nu, rate=rate)
         b.advance(dt / nu, rate=rate)
         out.append((a.qx - b.qx) / 2)
+        m4.append((a.m4 - b.m4) / 2)
         times.append(nu * (a.t + b.t) / 2)
     coll = a.collisions + b.collisions
-    return np.array(times), np.array(out), coll
+    return np.array(times), np.array(out), coll, np.array(m4)
 
 
 def steady_samples(p, replicas, seed, t_warm=8.0, t_gap=3.0):
@@ -340,13 +342,14 @@ def shape_weights(p, delta, delta_s):
     return th(xi) / (q1 * xi * dth), -q1 * delta
 
 
-def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0):
+def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False):
     """A state f0 + eps X from coupled populations ("types"): types[k][i] is site i's particle of
     population g_k, all with the same direction (``couple``). Site i takes type k with probability
     w_k (1 + c_k eps v_x(i, 0)) (type 0 the reference; sum_k w_k c_k = 0, so these add up to 1), and
     the chosen particle is reflected (v -> -v) with probability max(0, -e), e = c_k eps
     (v_x(i, k) - v_x(i, 0)) - reflect eps v_x(i, k) (reflection at rate max(0, -e(v)) changes an even
     density by e(v) g, exactly). Density: sum_k w_k g_k (1 + c_k eps v_x) - reflect eps v_x g.
+    ``iso``: probabilities w_k (1 + c_k eps), no reflection, no shift (an isotropic shape change).
     Then v -> v - stretch eps v_x v (density change +stretch eps d(v_x v g)/dv) and v_x += eps (density
     change -eps dg/dv_x). With several types, the reflections act on an odd density already; their
     cross term, -(1/2) w_k c_k eps v_x |e|, is odd in eps and of relative size ~ c_k eps |e| / eps: keep
@@ -354,7 +357,7 @@ def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0):
     and -eps states, so that the two differ only where a site's type differs (by a small speed
     difference) or where a reflection differs."""
     K, m = len(types), len(types[0])
-    vx0 = types[0][:, 0]
+    vx0 = np.ones(m) if iso else types[0][:, 0]
     P = np.array([w[k] * (1 + c[k] * eps * vx0) for k in range(K)])
     if P.min() < 0:
         raise ValueError(f"type probabilities below 0: eps {eps:g} too large for coefficients {c}")
@@ -362,6 +365,8 @@ def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0):
     k = np.minimum(np.sum(u[None, :] >= cum[:-1], axis=0), K - 1) if K > 1 else np.zeros(m, int)
     stack = np.stack(types)
     v = stack[k, np.arange(m)].copy()
+    if iso:                             # constant probabilities: density sum_k w_k (1 + c_k eps) g_k exactly
+        return v
     e = c[k] * eps * (v[:, 0] - vx0) - reflect * eps * v[:, 0]
     flip = u2 < np.maximum(0.0, -e)
     v[flip] *= -1.0
@@ -388,6 +393,9 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
         (exact, eps_direct); A_S = (1+q) v_x X g: types (g0, h1, h2).
     B = -v_x (g + n dg/dn) - dg/dv_x, n dg/dn - g = -(1 - b) X g - b Y g (4.29.1):
         B_D = -v_x g - dg/dv_x (reflections and shift on g0), B_S = v_x ((1-b) X + b Y) g (types).
+    D (4.29) = (1/d) d(v g)/dv + (2/d) T dg/dT + n dg/dn - g = -[(2(1+q)/d + 1 - b) X + b Y] g: the scaling
+        parts cancel, an isotropic shape change of zero energy (types with constant probabilities); its
+        relaxation is measured through <v^4> (e_D, (5.8)).
     The typed states use eps = min(eps_types, 0.9 / (v_max max|c_k|)): probabilities in [0, 1] for
     |v_x| < v_max. Returns (times, P_A, P_B, collisions), P per unit eps, times in units 1/nu_s."""
     rng = np.random.Generator(np.random.PCG64([seed, 11]))
@@ -416,19 +424,22 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
         return np.abs(coef) / tot, np.sign(coef) * tot, min(eps_types, 0.9 / (v_max * tot))
     wA, cA, eA = typed(q1 * X3)
     wB, cB, eB = typed(np.concatenate([(1 - b) * X3, b * np.array([1.0, -1.0]) / (2 * delta_s)]))
+    wD, cD, _ = typed(-np.concatenate([(2 * q1 / p.d + 1 - b) * X3, b * np.array([1.0, -1.0]) / (2 * delta_s)]))
+    eD = min(eps_direct, 0.9 / float(np.max(np.abs(cD))))
     runs = {
         "A_D": ([g0], *one, eps_direct, 0.5, 0.5),
         "A_S": ([g0, *hs], wA, cA, eA, 0.0, 0.0),
         "B_D": ([g0], *one, eps_direct, 1.0, 0.0),
         "B_S": ([g0, *hs, sp, sm], wB, cB, eB, 0.0, 0.0),
+        "D": ([g0, *hs, sp, sm], wD, cD, eD, 0.0, 0.0),
     }
     P = {}
     for k, (name, (types, ww, c, eps, refl, stretch)) in enumerate(runs.items()):
-        pair = [typed_state(types, ww, c, e, refl, u, u2, stretch) for e in (eps, -eps)]
-        t, Pk, cc = relax_pair(p, *pair, seed * 16 + 9 + k, t_end, dt)
-        P[name] = Pk / eps
+        pair = [typed_state(types, ww, c, e, refl, u, u2, stretch, iso=(name == "D")) for e in (eps, -eps)]
+        t, Pk, cc, M4 = relax_pair(p, *pair, seed * 16 + 9 + k, t_end, dt)
+        P[name] = (M4 if name == "D" else Pk) / eps
         coll += cc
-    return t, P["A_D"] + P["A_S"], P["B_D"] + P["B_S"], coll
+    return t, P["A_D"] + P["A_S"], P["B_D"] + P["B_S"], coll, P["D"]
 
 
 def response_integrals(t, P, P_err, lam, s_head, s_fit, p0=None):
@@ -447,7 +458,7 @@ def response_integrals(t, P, P_err, lam, s_head, s_fit, p0=None):
     return float(head_w + tail_w), float(head + a / r), float(r), float(a)
 
 
-def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5, start=None):
+def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5, start=None, PD=None):
     """(kappa*, mu*, details) from the replica arrays PA, PB (R, len(t)), t in units 1/nu_s:
     -kappa = K_A, -mu = K_B0 + c_B (K_A - K_A0) / lam (docs/dsmc_heatflux.md), reduced by
     kappa_0 = d (d+2)^2 / (4 (d-1) nu_s) (m = n = T = 1).
@@ -480,15 +491,27 @@ def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5, start=None):
     det["B"] = dict(K0=KB0, rate=r / nu, amplitude=aB, P0=float(mB[0]), weights=errs["B"])
     d = p.d
     kappa0 = d * (d + 2) ** 2 / (4 * (d - 1) * nu)
-    return -K / kappa0, -(KB0 + cb * (K - K0) / lam) / kappa0, det
+    out = [-K / kappa0, -(KB0 + cb * (K - K0) / lam) / kappa0]
+    if PD is not None:        # e_D* = nu / (2 d (d+2)) int_0^inf <v^4, e^{-M s} D> ds ((5.8), (5.9); m = n = T = 1)
+        eD_err = np.asarray(start["D"]["weights"]) if start is not None else (
+            PD.std(0, ddof=1) / math.sqrt(R) if R > 1 else np.ones(PD.shape[1]))
+        mD = PD.mean(0)
+        hintD = None if start is None else (start["D"]["amplitude"], start["D"]["rate"] * nu)
+        try:
+            _, KD0, rD, aD = response_integrals(s, mD, eD_err, 0.0, s_head / nu, s_fit / nu, hintD)
+        except RuntimeError:                            # no exponential fits: the trapezoid alone
+            KD0, rD, aD = float(np.trapezoid(mD, s)), math.nan, math.nan
+        det["D"] = dict(K0=KD0, rate=rD / nu, amplitude=aD, P0=float(mD[0]), weights=eD_err)
+        out.append(nu * KD0 / (2 * d * (d + 2)))
+    return (*out, det)
 
 
 def theory_values(p):
-    """(kappa*_s, mu*_s) of the package's formulas at the parameters (IHS: the derived variant)."""
+    """(kappa*_s, mu*_s, e_D*) of the package's formulas at the parameters (IHS: the derived variant)."""
     from ..transport import coefficients
     xi = theory(p)[0]
     c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
-    return float(c["kappa"][0]), float(c["mu"][0])
+    return float(c["kappa"][0]), float(c["mu"][0]), float(c["eD"][0])
 
 
 def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, **kw):
@@ -506,17 +529,20 @@ def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, **kw):
     t = runs[0][0]
     PA = np.array([r[1] for r in runs])
     PB = np.array([r[2] for r in runs])
+    PD = np.array([r[4] for r in runs])
     coll += sum(r[3] for r in runs)
-    k, m, det = coefficients_from(t, PA, PB, p, s_head, s_fit)
+    k, m, eD, det = coefficients_from(t, PA, PB, p, s_head, s_fit, PD=PD)
     R = replicas
-    jk = np.array([coefficients_from(t, np.delete(PA, i, 0), np.delete(PB, i, 0), p, s_head, s_fit, det)[:2]
+    jk = np.array([coefficients_from(t, np.delete(PA, i, 0), np.delete(PB, i, 0), p, s_head, s_fit, det,
+                                     np.delete(PD, i, 0))[:3]
                    for i in range(R)])          # each leave-one-out fit starts from the full fit
     err = np.sqrt((R - 1) / R * np.sum((jk - jk.mean(0)) ** 2, axis=0))
-    kth, mth = theory_values(p)
+    kth, mth, eth = theory_values(p)
     T = float(np.mean([np.mean(np.sum(b * b, axis=1)) / p.d for b in bases]))
     xi_reached = theory(p)[0] * T ** -(1 + theta_q(p))
-    return {"xi_reached": xi_reached, "T_s": T, "kappa": k, "kappa_err": float(err[0]), "mu": m, "mu_err": float(err[1]), "kappa_theory": kth,
-            "mu_theory": mth, "details": det, "t": t, "PA": PA, "PB": PB, "collisions": int(coll),
+    return {"xi_reached": xi_reached, "T_s": T, "kappa": k, "kappa_err": float(err[0]), "mu": m, "mu_err": float(err[1]),
+            "eD": eD, "eD_err": float(err[2]), "kappa_theory": kth, "mu_theory": mth, "eD_theory": eth,
+            "details": det, "t": t, "PA": PA, "PB": PB, "PD": PD, "collisions": int(coll),
             "wall_s": time.perf_counter() - t0, "replicas": R, "steady_wall_s": t_base, "replica_wall_s": walls}
 
 
@@ -555,10 +581,11 @@ def cached_heat(params, replicas=DEFAULT_REPLICAS, folder=None, resim=False, onl
             "kappa": r["kappa"], "kappa_err": r["kappa_err"], "kappa_theory": r["kappa_theory"],
             "mu": r["mu"], "mu_err": r["mu_err"], "mu_theory": r["mu_theory"],
             "z_kappa": (r["kappa"] - r["kappa_theory"]) / r["kappa_err"],
-            "z_mu": (r["mu"] - r["mu_theory"]) / r["mu_err"], "xi_reached": r["xi_reached"],
+            "z_mu": (r["mu"] - r["mu_theory"]) / r["mu_err"], "eD": r["eD"], "eD_err": r["eD_err"],
+            "eD_theory": r["eD_theory"], "z_eD": (r["eD"] - r["eD_theory"]) / r["eD_err"], "xi_reached": r["xi_reached"],
             "collisions": r["collisions"], "wall_s": r["wall_s"], "details": det,
             "t": [float(x) for x in r["t"]], "P_A": [float(x) for x in r["PA"].mean(0)],
-            "P_B": [float(x) for x in r["PB"].mean(0)]}
+            "P_B": [float(x) for x in r["PB"].mean(0)], "P_D": [float(x) for x in r["PD"].mean(0)]}
     entry = {**body, "checksum": cache.checksum(body)}
     atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True, default=str) + "\n")
     return {**entry, "cached": False}
