@@ -36,7 +36,7 @@ from .rng import seed_state
 from .simulate import (SimParams, attempt_schedule, check_sim_params, collision_frequency, count_chunk, particle_state,
                        theory, thermostat)
 
-HEAT_VERSION = 4
+HEAT_VERSION = 5
 
 
 @njit(cache=True)
@@ -434,12 +434,16 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
         "D": ([g0, *hs, sp, sm], wD, cD, eD, 0.0, 0.0),
     }
     P = {}
+    grid = dt * np.arange(int(round(t_end / dt)) + 1)
     for k, (name, (types, ww, c, eps, refl, stretch)) in enumerate(runs.items()):
         pair = [typed_state(types, ww, c, e, refl, u, u2, stretch, iso=(name == "D")) for e in (eps, -eps)]
         t, Pk, cc, M4 = relax_pair(p, *pair, seed * 16 + 9 + k, t_end, dt)
-        P[name] = (M4 if name == "D" else Pk) / eps
+        # each pair's measurement times are its own (a chunk of attempts lasts a random time): interpolate
+        # onto the common grid (found: using one pair's times for every pair and replica shifted late
+        # samples by up to 0.035/nu, a run-wide error of ~3 % in kappa* that the jackknife cannot see)
+        P[name] = np.interp(grid, t, (M4 if name == "D" else Pk) / eps)
         coll += cc
-    return t, P["A_D"] + P["A_S"], P["B_D"] + P["B_S"], coll, P["D"]
+    return grid, P["A_D"] + P["A_S"], P["B_D"] + P["B_S"], coll, P["D"]
 
 
 def response_integrals(t, P, P_err, lam, s_head, s_fit, p0=None):
