@@ -285,10 +285,11 @@ def transport_dsmc(cache=None):
     from .scene import load_builtin
     check = "DSMC measurements of the coefficients themselves (docs/dsmc_transport.md, docs/dsmc_heatflux.md), " \
             "judged by their replica-calibrated error bars: every |z| < 3 and mean z^2 < 2.2"
-    s15 = "the exact forms of eta*_s, kappa*_s and mu*_s of driven IMM, Eqs. (5.14)-(5.16)"
-    s16 = "the IHS coefficients eta*_s, kappa*_s, mu*_s of Appendix B (first Sonine approximation), Eqs. (b1)-(b3)"
+    s15 = "the exact forms of eta*_s, kappa*_s, mu*_s and e_D* of driven IMM, Eqs. (5.14)-(5.17)"
+    s16 = ("the IHS coefficients eta*_s, kappa*_s, mu*_s, e_D* of Appendix B (first Sonine approximation), "
+           "Eqs. (b1)-(b4)")
     cols, missing = {}, []
-    for fig in ("fig3", "fig4", "fig5"):
+    for fig in ("fig3", "fig4", "fig5", "fig6"):
         try:
             cols[fig] = evaluate(load_builtin(fig), sim="cache", cache=cache)[0]
         except MissingResultError as exc:
@@ -299,12 +300,12 @@ def transport_dsmc(cache=None):
         if r is None:
             missing.append(f"heat-flux validation point d={p.d} alpha={p.alpha:g} xi={p.xi:g} q={p.q:g}")
             continue
-        for q_ in ("kappa", "mu"):
+        for q_ in ("kappa", "mu", "eD"):
             z15.append(r[f"z_{q_}"])
             l15.append(f"{q_} d={p.d} alpha={p.alpha:g} xi={p.xi:g} q={p.q:g}")
     z16, l16, rel16 = [], [], []
     for model, zs, ls in (("imm", z15, l15), ("ihs", z16, l16)):
-        for fig, q_ in (("fig3", "eta_ratio"), ("fig4", "kappa_ratio"), ("fig5", "mu")):
+        for fig, q_ in (("fig3", "eta_ratio"), ("fig4", "kappa_ratio"), ("fig5", "mu"), ("fig6", "eD")):
             if fig not in cols:
                 continue
             c = cols[fig]
@@ -317,7 +318,7 @@ def transport_dsmc(cache=None):
                 for a, yy, ee, tt in zip(c["alpha"][k], y[k], e[k], th[k]):
                     zs.append((yy - tt) / ee)
                     ls.append(f"{q_} d={d} alpha={a:g}")
-                    if model == "ihs":
+                    if model == "ihs" and q_ != "eD":      # e_D* is near 0: a relative difference means little
                         rel16.append((abs(yy / tt - 1), f"{q_} d={d} alpha={a:g}: DSMC {yy:.4g} +- {ee:.2g}, "
                                                          f"(b) {tt:.4g}"))
     out = []
