@@ -51,7 +51,7 @@ def ihs_report(folder):
     from imm_ns.dsmc.simulate import SimParams
     from imm_ns.transport import coefficients
     print("| d | alpha | kappa* DSMC | (b2) derived | z | (b2) printed | z | mu* DSMC | (b3) derived | z | (b3) printed | z "
-          "| e_D* DSMC | (b4) derived | z | (b4) printed | z |")
+          "| e_D* DSMC | (b11) derived | z | (b11) printed | z |")
     print("|---" * 17 + "|")
     for d in (2, 3):
         for i, a in enumerate((0.2, 0.4, 0.6, 0.8)):

@@ -245,7 +245,7 @@ def test_shear_run_validates_input():
 
 def test_simulate_quantity_eta_command():
     """imm-ns simulate --quantity eta (issue 11): JSON with quantity, value, error, theory, xi_reached,
-    collisions, wall_s; IMM value within 4 sigma of (5.14); kappa is refused in one line."""
+    collisions, wall_s; IMM value within 4 sigma of (5.14); an unknown quantity is refused in one line."""
     import json
 
     from click.testing import CliRunner
@@ -257,7 +257,7 @@ def test_simulate_quantity_eta_command():
     out = json.loads(r.stdout)
     assert {"quantity", "value", "error", "theory", "xi_reached", "collisions", "wall_s"} <= set(out)
     assert out["quantity"] == "eta" and abs(out["value"] - out["theory"]) < 4 * out["error"]
-    r = CliRunner().invoke(main, ["simulate", "--quantity", "kappa"])
+    r = CliRunner().invoke(main, ["simulate", "--quantity", "kappa_star"])
     assert r.exit_code == 2 and "--quantity" in r.stderr
     again = CliRunner().invoke(main, ["simulate", "--quantity", "eta", "--particles", "2000", "--xi", "1",
                                       "--samples", "1200", "--format", "json"])

@@ -75,7 +75,7 @@ def transport_study(quick):
     from .dsmc.simulate import SimParams
     rows = []
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=10_000, seed=17)
-    for rel in ((0.04,) if quick else (0.04, 0.02, 0.01, 0.005)):
+    for rel in ((0.004,) if quick else (0.004, 0.002, 0.001)):
         r = shear.eta_to_accuracy(p, rel=rel)
         rows.append(("eta", f"target {rel:g}", r["wall_s"], r["eta"], r["eta_err"], r["theory"]))
     n, R = (20_000, 4) if quick else (100_000, 32)

@@ -287,7 +287,7 @@ def transport_dsmc(cache=None):
             "judged by their replica-calibrated error bars: every |z| < 3 and mean z^2 < 2.2"
     s15 = "the exact forms of eta*_s, kappa*_s, mu*_s and e_D* of driven IMM, Eqs. (5.14)-(5.17)"
     s16 = ("the IHS coefficients eta*_s, kappa*_s, mu*_s, e_D* of Appendix B (first Sonine approximation), "
-           "Eqs. (b1)-(b4)")
+           "Eqs. (b1)-(b3), (b11)")
     cols, missing = {}, []
     for fig in ("fig3", "fig4", "fig5", "fig6"):
         try:

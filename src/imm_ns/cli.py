@@ -503,7 +503,7 @@ def _simulate_heat(params, quantity, acc, replicas, fmt, cache=None, resim=False
     if fmt == "json":
         click.echo(_json.dumps(out, indent=1, sort_keys=True, allow_nan=False))
         return 0
-    eq = {"kappa": ("5.15", "b2"), "mu": ("5.16", "b3"), "eD": ("5.17", "b4")}[quantity][params.model == "ihs"]
+    eq = {"kappa": ("5.15", "b2"), "mu": ("5.16", "b3"), "eD": ("5.17", "b11")}[quantity][params.model == "ihs"]
     name = {"kappa": "kappa*_s", "mu": "mu*_s", "eD": "e_D*"}[quantity]
     click.echo(f"{params.model.upper()} d={params.d} alpha={params.alpha:g} xi*_s={params.xi}: {name} = {value:.5f} "
                f"+- {err:.1e}   theory ({eq}) {th:.5f}   difference {(value - th) / err:+.2f} sigma; "
