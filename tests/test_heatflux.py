@@ -151,3 +151,27 @@ def test_cli_heat_bad_input(args, msg, tmp_path):
     from imm_ns.cli import main
     res = CliRunner().invoke(main, ["simulate", *args], env={"IMM_NS_CACHE": str(tmp_path)})
     assert res.exit_code != 0 and msg in res.output, res.output
+
+
+def test_interrupted_run_resumes_with_the_same_numbers(tmp_path):
+    """A checkpoint after each replica: a run stopped after 1 of 2 replicas resumes without rerunning it
+    and gives the numbers of an uninterrupted run."""
+    p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=2000, seed=9)
+    full = hf.measure_heat(p, replicas=2, seed=9)
+    ck = tmp_path / "heat.partial.npz"
+    calls = []
+
+    class Stop(Exception):
+        pass
+
+    def stop_after_first(msg):
+        calls.append(msg)
+        if "replica 1/2" in msg:
+            raise Stop
+    with pytest.raises(Stop):
+        hf.measure_heat(p, replicas=2, seed=9, checkpoint=ck, progress=stop_after_first)
+    assert ck.is_file()
+    lines = []
+    resumed = hf.measure_heat(p, replicas=2, seed=9, checkpoint=ck, progress=lines.append)
+    assert lines[0].startswith("resumed from") and "1 of 2" in lines[0] and len(lines) == 2
+    assert np.array_equal(resumed["PA"], full["PA"]) and resumed["kappa"] == full["kappa"]

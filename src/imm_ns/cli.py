@@ -482,15 +482,23 @@ def _simulate_heat(params, quantity, acc, replicas, fmt, cache=None, resim=False
                    "N = 1e5 (at N = 2e4 the spread of independent runs was 1.9 error bars; docs/dsmc_heatflux.md)",
                    err=True)
     R = replicas or heatflux.DEFAULT_REPLICAS
-    if acc is not None:
-        R = replicas or 16
-        r = heatflux.cached_heat(params, R, folder=cache, resim=resim)
-        need = math.ceil(R * (r[quantity + "_err"] / acc) ** 2 * 1.1)
-        if need > R:
-            R = min(4096, max(need, 16))
-            r = heatflux.cached_heat(params, R, folder=cache, resim=resim)
-    else:
-        r = heatflux.cached_heat(params, R, folder=cache, resim=resim)
+
+    def report(msg):
+        click.echo(msg, err=True)
+    try:
+        if acc is not None:
+            R = replicas or 16
+            r = heatflux.cached_heat(params, R, folder=cache, resim=resim, report=report)
+            need = math.ceil(R * (r[quantity + "_err"] / acc) ** 2 * 1.1)
+            if need > R:
+                R = min(4096, max(need, 16))
+                r = heatflux.cached_heat(params, R, folder=cache, resim=resim, report=report)
+        else:
+            r = heatflux.cached_heat(params, R, folder=cache, resim=resim, report=report)
+    except KeyboardInterrupt:
+        click.echo("imm-ns: interrupted; the finished replicas are saved in the cache: the same command resumes",
+                   err=True)
+        raise SystemExit(130)
     if r["cached"]:
         click.echo("(cached result: the wall time shown is the original run's; --resim reruns)", err=True)
     value, err, th = r[quantity], r[quantity + "_err"], r[quantity + "_theory"]

@@ -518,18 +518,54 @@ def theory_values(p):
     return float(c["kappa"][0]), float(c["mu"][0]), float(c["eD"][0])
 
 
-def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, **kw):
-    """kappa*_s and mu*_s with 1-sigma errors from ``replicas`` replicas (jackknife over replicas of
-    the whole nonlinear estimator)."""
+def _load_checkpoint(path, want):
+    """Finished replicas (list of (t, PA, PB, coll, PD)) and their wall times from ``path``, if it is a
+    checkpoint of the same run (key); else nothing (a bad file is ignored and overwritten)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if str(z["key"]) != want:
+                return [], []
+            k = int(z["done"])
+            runs = [(z["t"], z["PA"][i], z["PB"][i], int(z["coll"][i]), z["PD"][i]) for i in range(k)]
+            return runs, [float(w) for w in z["walls"][:k]]
+    except (OSError, KeyError, ValueError):
+        return [], []
+
+
+def _save_checkpoint(path, key, runs, walls):
+    import os
+    tmp = path.with_name(path.name + f".{os.getpid()}.tmp.npz")
+    np.savez(tmp, key=np.array(key), done=np.array(len(runs)), t=runs[0][0], PA=np.array([r[1] for r in runs]),
+             PB=np.array([r[2] for r in runs]), PD=np.array([r[4] for r in runs]),
+             coll=np.array([r[3] for r in runs]), walls=np.array(walls))
+    os.replace(tmp, path)
+
+
+def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, checkpoint=None, progress=None, **kw):
+    """kappa*_s, mu*_s, e_D* with 1-sigma errors from ``replicas`` replicas (jackknife over replicas of
+    the whole nonlinear estimator). ``checkpoint``: a path where the finished replicas are saved after
+    each one (an interrupted run resumes from it with the same numbers: the steady samples are
+    regenerated from the seed, the finished replicas are not rerun). ``progress``: called with one line
+    per finished replica."""
+    from pathlib import Path
     p = check_sim_params(p)
     t0 = time.perf_counter()
     bases, coll = steady_samples(p, replicas, seed)
     t_base = time.perf_counter() - t0
-    runs, walls = [], []
+    key = heat_key(p, replicas) + f"-seed{seed}"
+    runs, walls = _load_checkpoint(Path(checkpoint), key) if checkpoint and Path(checkpoint).is_file() else ([], [])
+    if runs and progress:
+        progress(f"resumed from {checkpoint}: {len(runs)} of {replicas} replicas done")
     for r, b in enumerate(bases):
+        if r < len(runs):
+            continue
         t1 = time.perf_counter()
         runs.append(replica(p, b, seed + 1000 * r + 1, **kw))
         walls.append(time.perf_counter() - t1)
+        if checkpoint:
+            _save_checkpoint(Path(checkpoint), key, runs, walls)
+        if progress:
+            progress(f"replica {r + 1}/{replicas} done ({walls[-1]:.1f} s)")
     t = runs[0][0]
     PA = np.array([r[1] for r in runs])
     PB = np.array([r[2] for r in runs])
@@ -579,7 +615,8 @@ def cached_heat(params, replicas=DEFAULT_REPLICAS, folder=None, resim=False, onl
     if report:
         report(f"DSMC heat flux: {params.model.upper()} d={params.d} alpha={params.alpha:g} ({replicas} replicas of "
                f"N = {params.particles})")
-    r = measure_heat(params, replicas=replicas, seed=params.seed)
+    part = mine.with_name(mine.stem + ".partial.npz")
+    r = measure_heat(params, replicas=replicas, seed=params.seed, checkpoint=part, progress=report)
     det = {k: {kk: float(vv) for kk, vv in v.items() if kk != "weights"} for k, v in r["details"].items()}
     body = {"sim_version": SIM_VERSION, "heat_version": HEAT_VERSION, "params": pj, "replicas": int(replicas),
             "kappa": r["kappa"], "kappa_err": r["kappa_err"], "kappa_theory": r["kappa_theory"],
@@ -592,6 +629,7 @@ def cached_heat(params, replicas=DEFAULT_REPLICAS, folder=None, resim=False, onl
             "P_B": [float(x) for x in r["PB"].mean(0)], "P_D": [float(x) for x in r["PD"].mean(0)]}
     entry = {**body, "checksum": cache.checksum(body)}
     atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True, default=str) + "\n")
+    part.unlink(missing_ok=True)
     return {**entry, "cached": False}
 
 
