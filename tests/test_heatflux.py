@@ -65,17 +65,22 @@ def test_kappa_mu_eD_agree_with_5_15_to_5_17(run):
         assert abs(r[q] - r[q + "_theory"]) < 4 * r[q + "_err"], (q, r[q], r[q + "_theory"], r[q + "_err"])
 
 
-def test_prepared_state_is_exact_density_change():
-    """prepared(): with coefficients 0 the reflections leave the speed of every particle unchanged and
-    the +eps and -eps states differ only by the sign of eps in the deterministic part."""
+def test_typed_state_reflections_and_shift():
+    """typed_state() on one type: the reflections leave the speed of every particle unchanged and the
+    +eps and -eps states differ only by the sign of eps in the shift (the reflections drawn with common
+    uniforms are the same for both when no coefficient asks for any)."""
     rng = np.random.default_rng(1)
-    pops = [rng.standard_normal((1000, 3)) for _ in range(5)]
-    u = rng.random(5000)
-    a = hf.prepared(pops, u, 0.0, np.zeros(5), 0.0, 0.0)
-    assert np.allclose(np.abs(a), np.abs(np.concatenate(pops)))
-    plus = hf.prepared(pops, u, 0.01, np.zeros(5), 0.0, 0.0)
-    minus = hf.prepared(pops, u, -0.01, np.zeros(5), 0.0, 0.0)
+    pop = rng.standard_normal((5000, 3))
+    u, u2 = rng.random(5000), rng.random(5000)
+    one, zero = np.ones(1), np.zeros(1)
+    a = hf.typed_state([pop], one, zero, 0.0, 1.0, u, u2)
+    assert np.allclose(np.abs(a), np.abs(pop))
+    plus = hf.typed_state([pop], one, zero, 0.01, 0.0, u, u2)
+    minus = hf.typed_state([pop], one, zero, -0.01, 0.0, u, u2)
     assert np.allclose((plus - minus)[:, 0], 0.02) and np.allclose((plus - minus)[:, 1:], 0.0)
+    refl = hf.typed_state([pop], one, zero, 0.05, 1.0, u, u2) - 0.05 * np.array([1.0, 0.0, 0.0])
+    flipped = np.all(np.isclose(refl, -pop), axis=1)
+    assert np.array_equal(flipped, u2 < np.maximum(0.0, 0.05 * pop[:, 0]))   # reflect w.p. max(0, eps v_x)
 
 
 def test_validation_points_are_the_issue_set():

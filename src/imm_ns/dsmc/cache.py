@@ -187,6 +187,14 @@ def entry(result, stopping):
     return {**body, "checksum": checksum(body)}
 
 
+def write_entry(path, body):
+    """Write ``body`` with its checksum as the JSON entry ``path`` (atomically; the shear-flow,
+    transient and heat-flux results, read back by :func:`read_checked`). Returns the entry."""
+    out = {**body, "checksum": checksum(body)}
+    atomic_write(path, json.dumps(out, indent=1, sort_keys=True, default=str) + "\n")
+    return out
+
+
 def store(params, stopping, result, folder=None):
     """Write one point's result into the writable cache and drop its checkpoint."""
     path, ckpt = paths(params, stopping, folder)

@@ -1,4 +1,4 @@
-"""kappa*_s and mu*_s by DSMC: relaxation of a prepared first-order Chapman-Enskog perturbation.
+"""kappa*_s, mu*_s and e_D* by DSMC: relaxation of a prepared first-order Chapman-Enskog perturbation.
 
 Method (derivation and bias study: docs/dsmc_heatflux.md). At the steady state the heat-flux parts
 of f^(1) = calA . grad ln T + calB . grad ln n solve (units m = n = T_s = 1)
@@ -15,17 +15,18 @@ functions P_X(s) = <V^2 V_x / 2, exp(-M s) X> (X = A, B):
 
 P_X(s) is measured as the heat flux of a homogeneous population prepared in the state f0 + eps X
 and left to relax under the ordinary dynamics (no force, no gradient: only the initial state is
-special). The state is built from populations on the normal solution (the attractor of the
-homogeneous transients): A from the gas at T = exp(+-delta) (same bath), B from gases whose collision
-rate is scaled by exp(+-delta) (density), at T = 1, mixed with velocity-dependent reflections
-(density g(1 + s(V)), s odd) and a uniform shift. The +eps and -eps states are run with common random
-numbers and differenced, which removes the even-order amplitude bias and most of the noise.
+special). The state is built (``replica``) from populations at T = 1: the steady sample, the normal
+solution of the same gas captured on its way down through T = e^delta, e^(2 delta) and rescaled, and
+steady states at xi*_s e^(+-delta_s); coupled site by site (``couple``) and mixed by type choices,
+exact reflections, a stretch and a shift (``typed_state``). The +eps and -eps states are run with
+common random numbers and differenced, which removes the even-order amplitude bias and most of the
+noise. e_D* comes from the same populations: the divergence source D is a pure shape change.
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 
 import numpy as np
 from numba import njit
@@ -63,47 +64,16 @@ def sync_state(s, dims, t, F, gamma, xi2, st):
     _remove_mean(s, dims)
 
 
-@njit(cache=True)
-def conditional_flux(s, dims, t, F, gamma, xi2):
-    """(T, <v^4>, <|v|^2 v_x / 2>) at time t given each particle's state at its last event (exact
-    Gaussian OU transition: E[|v|^2 v_x] = e v_x (e^2 |v|^2 + (d + 2) var)); the mean velocity is
-    removed first and the drag clocks rebased (the caller continues with F = 1), as
-    ``kernel.conditional_moments``."""
-    n = s.shape[0]
-    d = len(dims)
-    _remove_mean(s, dims)
-    cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
-    s2 = 0.0
-    s4 = 0.0
-    q = 0.0
-    for p in range(n):
-        ww = 0.0
-        for c in range(d):
-            ww += s[p, c] * s[p, c]
-        if gamma > 0.0:
-            e = F * s[p, d]
-            s[p, d] = e
-            var = cvar * max(0.0, (1.0 - e) * (1.0 + e))
-        else:
-            e = 1.0
-            var = cvar * max(0.0, t - s[p, d])
-        e2 = e * e
-        s2 += e2 * ww + d * var
-        s4 += e2 * e2 * ww * ww + 2.0 * (d + 2) * e2 * ww * var + d * (d + 2) * var * var
-        q += 0.5 * e * s[p, 0] * (e2 * ww + (d + 2) * var)
-    return s2 / (n * d), s4 / n, q / n
-
-
 class Gas:
-    """A homogeneous gas of the parameters ``p`` (bath of the steady state at T_s = 1) whose
-    collision rate is multiplied by ``rate_factor`` (a density change at fixed bath)."""
+    """A homogeneous gas of N = len(v) particles with the parameters ``p`` and the bath of their steady
+    state at T_s = 1 (or of ``bath_of``'s), run by the one event loop with common random numbers
+    (``crn``); ``attempt_schedule`` and ``count_chunk`` read and book it like a :class:`Simulation`."""
 
-    def __init__(self, p, v, seed, rate_factor=1.0, noise_factor=1.0, bath_of=None):
-        self.p = p
-        self.gamma, self.xi2 = bath(p, noise_factor) if bath_of is None else thermostat(bath_of)
-        self.c = float(rate_factor)
+    def __init__(self, p, v, seed, bath_of=None):
         n, d = v.shape
-        self.n, self.d = n, d
+        self.p = replace(p, particles=n)
+        self.gamma, self.xi2 = thermostat(p if bath_of is None else bath_of)
+        self.d = d
         self.s = particle_state(n, d)
         self.s[:, :d] = v
         self.s[:, d] = 1.0 if self.gamma > 0 else 0.0
@@ -114,17 +84,9 @@ class Gas:
         self.dims = kernel.dims(d)
         self.T, self.m4, self.qx = self.measure()
 
-    class _Sched:                      # attempt_schedule reads p (particles), gmax, exceed, p_acc
-        pass
-
     def schedule(self, T):
-        """(attempt rate, attempts per unit time of 1/nu_s) at temperature T, rate factor included."""
-        sch = self._Sched()
-        sch.p = SimParams(**{**asdict(self.p), "particles": self.n})
-        sch.gmax, sch.exceed, sch.p_acc = self.gmax, self.exceed, self.p_acc
-        rate, _ = attempt_schedule(sch, T)
-        self.gmax = sch.gmax
-        return rate * self.c
+        """The attempt rate at temperature T (units of nu_s = 1 time)."""
+        return attempt_schedule(self, T)[0]
 
     def advance(self, duration, T=None, rate=None):
         """Advance by about ``duration`` (units 1/nu_s) at the attempt rate of temperature T (default:
@@ -140,7 +102,7 @@ class Gas:
         return self.t
 
     def measure(self):
-        T, m4, qx = conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
+        T, m4, qx = kernel.conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
         self.F = 1.0
         return T, m4, qx
 
@@ -180,41 +142,32 @@ def theta_q(p):
     return p.q if p.model == "imm" else 0.5
 
 
-def bath(p, noise_factor=1.0):
-    """(gamma_b, xi_b^2) of the steady bath with xi_b^2 scaled by ``noise_factor`` and gamma_b by
-    noise_factor^(q/(1+q)): at fixed n and T this changes xi* by that factor and keeps theta (4.12)
-    fixed (theta ~ gamma_b xi_b^(-2q/(1+q)))."""
-    gamma, xi2 = thermostat(p)
-    q = theta_q(p)
-    return gamma * noise_factor ** (q / (1 + q)), xi2 * noise_factor
-
-
-def steady_temperature(p, rate_factor, noise_factor=1.0):
-    """T at which d T/dt = xi_b^2 - 2 gamma_b T - c zeta* nu(T) T vanishes (the model's zeta*_s): where
-    a gas of collision rate c nu settles. Only used to choose where its transient starts."""
+def steady_temperature(p):
+    """T at which d T/dt = xi_b^2 - 2 gamma_b T - zeta* nu(T) T vanishes (the model's zeta*_s): where
+    the gas settles. Only used to choose where a transient starts."""
     from scipy.optimize import brentq
-    gamma, xi2 = bath(p, noise_factor)
+    gamma, xi2 = thermostat(p)
     zeta = theory(p)[1]
 
     def f(T):
-        return xi2 - 2 * gamma * T - rate_factor * zeta * collision_frequency(p.model, p.d, p.q, T) * T
+        return xi2 - 2 * gamma * T - zeta * collision_frequency(p.model, p.d, p.q, T) * T
     return brentq(f, 1e-6, 1e6)
 
 
-def capture(p, v, seed, T_target, rate_factor=1.0, noise_factor=1.0, start=6.0, dt=0.02, t_max=60.0):
-    """Velocities of N particles on the normal solution of the gas with collision-rate factor
-    ``rate_factor`` at temperature ``T_target``: the steady sample ``v`` is rescaled to a temperature
-    on the far side of T_target from that gas's own steady temperature T_c (distance ``start`` times
+def capture(p, v, seed, T_target, start=6.0, dt=0.02, t_max=60.0):
+    """Velocities of N particles on the normal solution of the gas at temperature ``T_target``: the
+    steady sample ``v`` is rescaled to a temperature on the far side of T_target from the gas's steady
+    temperature T_c (distance ``start`` times
     |T_target - T_c|, at least 0.05 T_target, at most down to 0.1 T_target), relaxed until its temperature
     crosses T_target, and rescaled (by a factor within a chunk's change) to T_target exactly.
     Returns (velocities, time taken to cross)."""
-    Tc = steady_temperature(p, rate_factor, noise_factor)
+    Tc = steady_temperature(p)
     gap = T_target - Tc
     if gap == 0:
         raise ValueError("target equals the steady temperature")
     T0 = T_target + math.copysign(max(abs(gap) * start, 0.05 * T_target), gap)
     T0 = max(T0, 0.1 * T_target)
-    g = Gas(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed, rate_factor, noise_factor)
+    g = Gas(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed)
     nu_T = collision_frequency(p.model, p.d, p.q, T_target)
     while (g.T - T_target) * gap > 0:
         if g.t > t_max:
@@ -222,24 +175,6 @@ def capture(p, v, seed, T_target, rate_factor=1.0, noise_factor=1.0, start=6.0, 
         g.advance(dt * nu_T / collision_frequency(p.model, p.d, p.q, max(g.T, 1e-12)))
     w = g.velocities()
     return w * math.sqrt(T_target / float(np.mean(np.sum(w * w, axis=1)) / p.d)), g.t, g.collisions
-
-
-def prepared(pops, u, eps, coef, base, stretch):
-    """The +eps state f0 + eps X from equal populations g_k (X = sum_k coef_k v_x g_k / K - base v_x g
-    + stretch d(v_x v g)/dv - dg/dv_x, g = sum_k g_k / K): each particle of population k is kept with
-    probability (1 + s)/2 or else reflected (v -> -v), so that population k gets density g_k (1 + s_k),
-    s_k = coef_k eps v_x - base eps v_x (clipped to [-1, 1]); then v -> v - stretch eps v_x v (density
-    change +stretch eps d(v_x v g)/dv) and v_x += eps. ``u``: one uniform per particle (common to the
-    +eps and -eps states)."""
-    v = np.concatenate(pops).copy()
-    c = np.concatenate([np.full(len(w), ck) for w, ck in zip(pops, coef)])
-    s = np.clip((c - base) * eps * v[:, 0], -1.0, 1.0)
-    flip = u >= (1.0 + s) / 2
-    v[flip] *= -1.0
-    if stretch:
-        v -= stretch * eps * v[:, :1] * v
-    v[:, 0] += eps
-    return v
 
 
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
@@ -315,9 +250,7 @@ def steady_samples(p, replicas, seed, t_warm=8.0, t_gap=3.0):
 def steady_shape(p, v, seed, xi, t_relax=5.0):
     """Velocities of a steady state of the parameters ``p`` but xi*_s = ``xi`` (its own bath, T_s = 1),
     relaxed for t_relax from the sample ``v``, rescaled to T = 1 exactly. Returns (velocities, collisions)."""
-    from dataclasses import replace
-    q = replace(p, xi=float(xi), particles=len(v))
-    g = Gas(p, v, seed, bath_of=q)
+    g = Gas(p, v, seed, bath_of=replace(p, xi=float(xi)))
     nu = collision_frequency(p.model, p.d, p.q, 1.0)
     while g.t * nu < t_relax:
         g.advance(0.5 / nu)
@@ -600,7 +533,6 @@ def cached_heat(params, replicas=DEFAULT_REPLICAS, folder=None, resim=False, onl
     wall_s and ``cached`` (read, not measured; not stored)."""
     import json
 
-    from ..records import atomic_write
     from . import cache
     from .simulate import SIM_VERSION
     key = heat_key(params, replicas)
@@ -627,8 +559,7 @@ def cached_heat(params, replicas=DEFAULT_REPLICAS, folder=None, resim=False, onl
             "collisions": r["collisions"], "wall_s": r["wall_s"], "details": det,
             "t": [float(x) for x in r["t"]], "P_A": [float(x) for x in r["PA"].mean(0)],
             "P_B": [float(x) for x in r["PB"].mean(0)], "P_D": [float(x) for x in r["PD"].mean(0)]}
-    entry = {**body, "checksum": cache.checksum(body)}
-    atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True, default=str) + "\n")
+    entry = cache.write_entry(mine, body)
     part.unlink(missing_ok=True)
     return {**entry, "cached": False}
 

@@ -542,21 +542,17 @@ def _remove_mean(s, dims):
             s[p, c] -= mean[c]
 
 
-@njit(cache=True)
-def conditional_moments(s, dims, t, F, gamma, xi2):
-    """Moments at time t without moving any particle: E[|v_p(t)|^2] and E[|v_p(t)|^4] given v_p at
-    its own last event, from the Gaussian OU transition (no random numbers). Returns (T, <v^4>).
-
-    The mean velocity of the stored velocities is removed first (the thermostat's noise would
-    otherwise let the total momentum random-walk; collisions conserve it). With drag, the clocks
-    are rebased to t on the way (G_p *= F): the caller continues with F = 1.
-    """
+@njit(cache=True, inline="always")
+def _conditional(s, dims, t, F, gamma, xi2, flux):
+    """(T, <v^4>, <|v|^2 v_x / 2> if ``flux`` else 0) at time t: the body of ``conditional_moments`` and
+    ``conditional_flux`` (``flux`` a constant at each call site, folded by the compiler)."""
     n = s.shape[0]
     d = len(dims)
     _remove_mean(s, dims)
     cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
     s2 = 0.0
     s4 = 0.0
+    q = 0.0
     for p in range(n):
         ww = 0.0
         for c in range(d):
@@ -567,11 +563,34 @@ def conditional_moments(s, dims, t, F, gamma, xi2):
             e2 = e * e
             var = cvar * max(0.0, (1.0 - e) * (1.0 + e))
         else:
+            e = 1.0
             e2 = 1.0
             var = cvar * max(0.0, t - s[p, d])
         s2 += e2 * ww + d * var
         s4 += e2 * e2 * ww * ww + 2.0 * (d + 2) * e2 * ww * var + d * (d + 2) * var * var
-    return s2 / (n * d), s4 / n
+        if flux:
+            q += 0.5 * e * s[p, 0] * (e2 * ww + (d + 2) * var)
+    return s2 / (n * d), s4 / n, q / n
+
+
+@njit(cache=True)
+def conditional_moments(s, dims, t, F, gamma, xi2):
+    """Moments at time t without moving any particle: E[|v_p(t)|^2] and E[|v_p(t)|^4] given v_p at
+    its own last event, from the Gaussian OU transition (no random numbers). Returns (T, <v^4>).
+
+    The mean velocity of the stored velocities is removed first (the thermostat's noise would
+    otherwise let the total momentum random-walk; collisions conserve it). With drag, the clocks
+    are rebased to t on the way (G_p *= F): the caller continues with F = 1.
+    """
+    T, m4, _ = _conditional(s, dims, t, F, gamma, xi2, False)
+    return T, m4
+
+
+@njit(cache=True)
+def conditional_flux(s, dims, t, F, gamma, xi2):
+    """``conditional_moments`` and the heat flux: (T, <v^4>, <|v|^2 v_x / 2>), from
+    E[|v|^2 v_x] = e v_x (e^2 |v|^2 + (d + 2) var) (dsmc/heatflux.py)."""
+    return _conditional(s, dims, t, F, gamma, xi2, True)
 
 
 @njit(cache=True)

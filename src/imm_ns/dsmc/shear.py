@@ -389,7 +389,6 @@ def cached_eta(params, samples=3000, a_stars=DEFAULT_A_STARS, folder=None, resim
     ``cached`` (whether it was read, not measured; not stored)."""
     import json
 
-    from ..records import atomic_write
     from . import cache
     from .simulate import SIM_VERSION
     key = "eta-" + params.key(quantity="eta", samples=int(samples), a_stars=[float(a) for a in a_stars])
@@ -409,6 +408,5 @@ def cached_eta(params, samples=3000, a_stars=DEFAULT_A_STARS, folder=None, resim
             "theory": r["theory"], "z": r["z"], "xi_reached": r["xi_reached"], "T0": r["T0"], "bias": r["bias"],
             "bias_err": r["bias_err"], "collisions": r["collisions"], "wall_s": r["wall_s"],
             "runs": [{k: v for k, v in run.items() if isinstance(v, (int, float, str))} for run in r["runs"]]}
-    entry = {**body, "checksum": cache.checksum(body)}
-    atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True, default=str) + "\n")
+    entry = cache.write_entry(mine, body)
     return {**entry, "cached": False}

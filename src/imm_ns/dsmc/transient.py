@@ -69,10 +69,8 @@ def cached_replicas(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end=20.0
     """Replica means at 60 log-spaced times (xi_ratio = xi*/xi*_s, a2, a2_err, T, T_err, t), from the
     writable cache or the shipped results (validated by checksum), else simulated and stored.
     ``only_cached``: None instead of simulating."""
-    import json
     import time
 
-    from ..records import atomic_write
     from . import cache
     from .simulate import SIM_VERSION
     name = _key(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end) + ".json"
@@ -92,6 +90,5 @@ def cached_replicas(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end=20.0
             "particles": particles, "seed": seed, "t_end": t_end, "t": m["t"][0].tolist(),
             "xi_ratio": (m["xi"] / xi_s).tolist(), "a2": m["a2"].tolist(), "a2_err": m["a2_err"].tolist(),
             "T": m["T"].tolist(), "T_err": m["T_err"].tolist(), "wall_s": time.perf_counter() - t0}
-    entry = {**body, "checksum": cache.checksum(body)}
-    atomic_write(mine, json.dumps(entry, indent=1, sort_keys=True) + "\n")
+    entry = cache.write_entry(mine, body)
     return entry
