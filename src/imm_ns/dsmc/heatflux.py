@@ -466,12 +466,23 @@ def _load_checkpoint(path, want):
 
 
 def _save_checkpoint(path, key, runs, walls):
+    """Write the finished replicas atomically (the project's unique temporaries, ``records.temp_for``,
+    as ``Simulation._save``), creating the cache folder if it does not exist yet."""
     import os
-    tmp = path.with_name(path.name + f".{os.getpid()}.tmp.npz")
-    np.savez(tmp, key=np.array(key), done=np.array(len(runs)), t=runs[0][0], PA=np.array([r[1] for r in runs]),
-             PB=np.array([r[2] for r in runs]), PD=np.array([r[4] for r in runs]),
-             coll=np.array([r[3] for r in runs]), walls=np.array(walls))
-    os.replace(tmp, path)
+
+    from ..records import temp_for
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = temp_for(path)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, key=np.array(key), done=np.array(len(runs)), t=runs[0][0], PA=np.array([r[1] for r in runs]),
+                     PB=np.array([r[2] for r in runs]), PD=np.array([r[4] for r in runs]),
+                     coll=np.array([r[3] for r in runs]), walls=np.array(walls))
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
 
 
 def measure_heat(p, replicas=32, seed=0, s_head=0.5, s_fit=2.5, checkpoint=None, progress=None, **kw):
