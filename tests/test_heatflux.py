@@ -163,7 +163,7 @@ def test_interrupted_run_resumes_with_the_same_numbers(tmp_path):
     and gives the numbers of an uninterrupted run."""
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=2000, seed=9)
     full = hf.measure_heat(p, replicas=2, seed=9)
-    ck = tmp_path / "heat.partial.npz"
+    ck = tmp_path / "not-yet" / "heat.partial.npz"          # the cache folder may not exist yet
     calls = []
 
     class Stop(Exception):
@@ -175,8 +175,42 @@ def test_interrupted_run_resumes_with_the_same_numbers(tmp_path):
             raise Stop
     with pytest.raises(Stop):
         hf.measure_heat(p, replicas=2, seed=9, checkpoint=ck, progress=stop_after_first)
-    assert ck.is_file()
+    assert ck.is_file() and [f.name for f in ck.parent.iterdir()] == [ck.name]     # no temporaries left
     lines = []
     resumed = hf.measure_heat(p, replicas=2, seed=9, checkpoint=ck, progress=lines.append)
     assert lines[0].startswith("resumed from") and "1 of 2" in lines[0] and len(lines) == 2
     assert np.array_equal(resumed["PA"], full["PA"]) and resumed["kappa"] == full["kappa"]
+
+
+@pytest.mark.parametrize("gamma", [0.0, 0.4])
+def test_conditional_flux_is_the_mean_over_the_ou_transition(gamma):
+    """kernel.conditional_flux (no random numbers) against the average over many propagations of the
+    same stored state by the Ornstein-Uhlenbeck transition written out here (v e + sqrt(var) N,
+    e = exp(-gamma tau), var = xi2 (1 - e^2) / (2 gamma), or xi2 tau without drag): T, <v^4> and the heat
+    flux. The particles' clocks lag by amounts correlated with v_x, so that the (d + 2) var term of the
+    flux matters (a wrong factor there, d + 1 for d + 2, moves the flux by 0.024-0.07, beyond 10 standard
+    errors of the average)."""
+    from imm_ns.dsmc import kernel
+    from imm_ns.dsmc.simulate import particle_state
+    rng = np.random.default_rng(4)
+    n, d, t, xi2 = 4000, 3, 1.0, 1.0
+    v = rng.standard_normal((n, d))
+    v -= v.mean(axis=0)
+    tp = np.where(v[:, 0] > 0, 0.2, 0.9) * rng.random(n)           # earlier last events for v_x > 0
+    s0 = particle_state(n, d)
+    s0[:, :d] = v
+    s0[:, d] = np.exp(gamma * tp) if gamma > 0 else tp
+    F = math.exp(-gamma * t) if gamma > 0 else 1.0
+    T, m4, q = kernel.conditional_flux(s0.copy(), kernel.dims(d), t, F, gamma, xi2)
+    e = np.exp(-gamma * (t - tp))
+    var = xi2 * (1 - e * e) / (2 * gamma) if gamma > 0 else xi2 * (t - tp)
+    M = 1000
+    rows = []
+    for _ in range(M):
+        w = v * e[:, None] + np.sqrt(var)[:, None] * rng.standard_normal((n, d))
+        ww = np.sum(w * w, axis=1)
+        rows.append([ww.mean() / d, (ww * ww).mean(), 0.5 * (ww * w[:, 0]).mean()])
+    rows = np.array(rows)
+    mean, se = rows.mean(0), rows.std(0, ddof=1) / math.sqrt(M)      # se of the flux: ~0.002
+    for got, m_, e_ in zip((T, m4, q), mean, se):
+        assert abs(got - m_) < 4 * e_, (T, m4, q, mean, se)
