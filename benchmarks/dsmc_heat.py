@@ -49,7 +49,7 @@ def ihs_report(folder):
     Appendix B, derived and printed variants (docs/errata.md)."""
     from imm_ns.dsmc.heatflux import cached_heat
     from imm_ns.dsmc.simulate import SimParams
-    from imm_ns.transport import coefficients
+    from imm_ns.models.transport import coefficients
     print("| d | alpha | kappa* DSMC | (b2) derived | z | (b2) printed | z | mu* DSMC | (b3) derived | z | (b3) printed | z "
           "| e_D* DSMC | (b11) derived | z | (b11) printed | z |")
     print("|---" * 17 + "|")

@@ -15,8 +15,8 @@ import warnings
 
 import numpy as np
 
-from imm_ns import imm
-from imm_ns.transport import coefficients
+from imm_ns.models import imm
+from imm_ns.models.transport import coefficients
 
 
 def best(fn, repeat=5, clock=time.process_time):

@@ -13,8 +13,9 @@ import time
 
 import numpy as np
 
-from imm_ns import imm, unsteady
-from imm_ns.transport import coefficients
+from imm_ns.models import imm
+from imm_ns.unsteady import solver as unsteady
+from imm_ns.models.transport import coefficients
 
 
 def median_time(fn, repeat=7):

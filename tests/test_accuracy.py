@@ -5,7 +5,7 @@ import json
 import numpy as np
 from click.testing import CliRunner
 
-from imm_ns.accuracy import FIT_FILE, fit, predict
+from imm_ns.studies.accuracy import FIT_FILE, fit, predict
 from imm_ns.cli import main
 
 

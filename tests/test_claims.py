@@ -4,7 +4,7 @@ from pathlib import Path
 
 from click.testing import CliRunner
 
-from imm_ns.claims import ledger, render
+from imm_ns.studies.claims import ledger, render
 from imm_ns.cli import main
 
 import pytest

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from imm_ns import records
+from imm_ns.figures import records
 from imm_ns.cli import main
-from imm_ns.evaluate import evaluate
-from imm_ns.records import read_csv
-from imm_ns.scene import builtin_names, find_config, load_scene
+from imm_ns.figures.evaluate import evaluate
+from imm_ns.figures.records import read_csv
+from imm_ns.figures.scene import builtin_names, find_config, load_scene
 
-from imm_ns.golden import SHIPPED_GOLDEN as GOLDEN
+from imm_ns.studies.golden import SHIPPED_GOLDEN as GOLDEN
 
 
 def run(*args):
@@ -108,7 +108,7 @@ def test_table_csv_columns_and_values():
     assert len(rows) == 2
     row = dict(zip(header.split(","), rows[1].split(",")))
     assert row["model"] == "imm" and float(row["alpha"]) == 0.5 and float(row["xi"]) == 1.0
-    from imm_ns.imm import kurtosis_steady
+    from imm_ns.models.imm import kurtosis_steady
     assert float(row["a2"]) == kurtosis_steady(0.5, 3, 1.0)
 
 
@@ -224,8 +224,8 @@ def test_table_json_is_valid_at_a_pole():
 
 def test_past_a_pole_warns():
     import warnings
-    import imm_ns.numerics as nm
-    from imm_ns.transport import coefficients
+    import imm_ns.models.numerics as nm
+    from imm_ns.models.transport import coefficients
     nm._warned.discard("beyond-pole")
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")

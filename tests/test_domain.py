@@ -16,9 +16,9 @@ from click.testing import CliRunner
 
 from imm_ns.cli import main
 from imm_ns.errors import InputError
-from imm_ns.numerics import PoleWarning
-from imm_ns.state import D_MAX, Q_MAX, XI_MAX, check_params
-from imm_ns.transport import coefficients
+from imm_ns.models.numerics import PoleWarning
+from imm_ns.models.state import D_MAX, Q_MAX, XI_MAX, check_params
+from imm_ns.models.transport import coefficients
 
 import reference as ref
 

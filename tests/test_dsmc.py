@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from imm_ns import ihs, imm
+from imm_ns.models import ihs, imm
 from imm_ns.dsmc import kernel
 from imm_ns.dsmc.simulate import SimParams, Simulation, estimate, thermostat
 from imm_ns.dsmc.sweep import run_point, run_points, stopping_rule

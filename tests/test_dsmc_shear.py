@@ -9,10 +9,9 @@ from scipy.linalg import expm
 
 from imm_ns.dsmc import kernel
 from imm_ns.dsmc.rng import seed_state
-from imm_ns.dsmc.shear import (ShearRun, conditional_stress, fit_quadratic, imm_usf_exact, measure_eta, propagator,
-                               shear_state)
+from imm_ns.dsmc.shear import ShearRun, conditional_stress, fit_quadratic, imm_usf_exact, measure_eta, propagator, shear_state
 from imm_ns.dsmc.simulate import SimParams, Simulation
-from imm_ns.transport import coefficients
+from imm_ns.models.transport import coefficients
 
 # (tau, a, gamma, xi2): drag with x = 2 gamma tau above 0.1 (closed forms) and below (series), no drag,
 # a strong shear, and a long interval
@@ -272,8 +271,8 @@ def test_fig3_dsmc_symbols_are_shipped_and_agree_with_the_theory(monkeypatch):
     import numpy as np
 
     import imm_ns.dsmc.shear as sh
-    from imm_ns.evaluate import evaluate
-    from imm_ns.scene import load_builtin
+    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.scene import load_builtin
     monkeypatch.setattr(sh, "measure_eta", lambda *a, **k: pytest.fail("simulated"))
     cols, meta = evaluate(load_builtin("fig3"), sim="cache")
     zs = []

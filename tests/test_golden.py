@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from imm_ns.golden import check_all
-from imm_ns.records import compare, read_csv, write_csv
-from imm_ns.scene import builtin_names
+from imm_ns.studies.golden import check_all
+from imm_ns.figures.records import compare, read_csv, write_csv
+from imm_ns.figures.scene import builtin_names
 
-from imm_ns.golden import SHIPPED_GOLDEN as GOLDEN     # Fig. 1's DSMC results ship with the package too
+from imm_ns.studies.golden import SHIPPED_GOLDEN as GOLDEN  # Fig. 1's DSMC results ship with the package too
 
 
 def test_figures_match_golden_files(tmp_path):
@@ -57,8 +57,8 @@ def test_golden_files_have_full_precision_and_metadata():
 
 def test_fig1_says_when_its_error_bars_hide_under_the_symbols():
     """Fig. 1's DSMC errors (~5e-5) are below a pixel: the PNG says so, and does not once they are visible."""
-    from imm_ns.draw import render
-    from imm_ns.scene import load_builtin
+    from imm_ns.figures.draw import render
+    from imm_ns.figures.scene import load_builtin
     cols, _ = read_csv(GOLDEN / "fig1.csv")
     scene = load_builtin("fig1")
 
@@ -68,3 +68,21 @@ def test_fig1_says_when_its_error_bars_hide_under_the_symbols():
     assert notes(cols) == ["DSMC error bars are smaller\nthan the symbols"]
     big = {k: (np.asarray(v) * 100 if k.endswith("_err") else v) for k, v in cols.items()}
     assert notes(big) == []
+
+
+def test_trajectory_columns_compare_to_the_integrators_accuracy_only():
+    """Fig. 7's moment-equation trajectories are compared to 1e-9 absolute (the integrator's
+    reproducibility, measured 7e-11 between two CPUs), every other column to 1e-9 relative: a 1e-10
+    change of a trajectory passes, the same change of the normal solution fails, and 1e-8 fails both."""
+    cols, _ = read_csv(GOLDEN / "fig7.csv")
+    from imm_ns.figures.records import column_atol
+    from imm_ns.figures.unsteady_scene import TRAJECTORY_ATOL, evaluate_unsteady
+    from imm_ns.figures.scene import load_builtin
+    _, meta = evaluate_unsteady(load_builtin("fig7"), sim="off")
+    tol = column_atol(meta)
+    traj = "traj_d3_theta0.5_T100_a-0.1_a2"
+    assert tol and set(tol.values()) == {TRAJECTORY_ATOL} and all(k.startswith("traj_") for k in tol)
+    for col, delta, fails in ((traj, 1e-10, False), (traj, 1e-8, True), ("a2_imm_d3_theta0.5", 1e-10, True)):
+        new = {k: v.copy() for k, v in cols.items()}
+        new[col][-3] += delta
+        assert bool(compare("fig7.csv", cols, new, atol_of=tol)) == fails, (col, delta)

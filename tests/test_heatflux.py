@@ -9,7 +9,7 @@ import pytest
 
 from imm_ns.dsmc import heatflux as hf
 from imm_ns.dsmc.simulate import SimParams
-from imm_ns.transport import coefficients
+from imm_ns.models.transport import coefficients
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +50,7 @@ def test_heat_flux_relaxes_at_nu21_plus_3gamma(run):
     """IMM: the heat-flux moment is closed, P_A(s) = P_A(0) exp(-(nu_2|1 + 3 gamma_b) s)."""
     p, r = run
     c = coefficients("imm", [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=float(p.xi))
-    from imm_ns import imm
+    from imm_ns.models import imm
     rate = float(imm.nu_2_1(p.alpha, p.d)) + 3 * float(c["gamma"][0])          # (2.18), gamma*_s
     t, m = r["t"], r["PA"].mean(0)
     i = np.searchsorted(t, 1.0)
@@ -94,7 +94,7 @@ def test_validation_points_are_the_issue_set():
 def test_shipped_validation_agrees_with_5_15_5_16_by_the_z_rule():
     """The 14 shipped validation results (python benchmarks/dsmc_heat.py --validate --cache src/imm_ns/data/dsmc)
     against the package's (5.15), (5.16) recomputed here; the z rule of the a2 validation (claims C13)."""
-    from imm_ns.transport import coefficients
+    from imm_ns.models.transport import coefficients
     z = []
     for p in hf.validation_points():
         r = hf.cached_heat(p, only_cached=True)

@@ -14,10 +14,10 @@ import yaml
 from click.testing import CliRunner
 
 import isolate
-from imm_ns import records, scene as scene_mod
+from imm_ns.figures import records, scene as scene_mod
 from imm_ns.cli import main
 from imm_ns.errors import InputError, OutputError
-from imm_ns.scene import find_config, load_scene, parse_scene
+from imm_ns.figures.scene import find_config, load_scene, parse_scene
 
 TEXT = find_config("fig3").read_text().split("# DSMC symbols")[0]   # theory only: the grid may change
 BASE = yaml.safe_load(TEXT)
@@ -220,8 +220,8 @@ def test_deeply_nested_mathtext_label(tmp_path):
 
 def test_draw_turns_a_mathtext_recursion_into_an_input_error():
     """Behind the scene check (a Scene built in Python): RecursionError was not caught."""
-    from imm_ns.draw import png_bytes
-    from imm_ns.evaluate import evaluate
+    from imm_ns.figures.draw import png_bytes
+    from imm_ns.figures.evaluate import evaluate
     s = parse_scene(small(), "f.yaml")
     cols = evaluate(s)[0]
     s = dataclasses.replace(s, ylabel="$" + "{" * 60 + "x" + "}" * 60 + "$")
@@ -277,8 +277,8 @@ def test_figure_range_limits_draw_cleanly(tmp_path, key, value):
 def test_a_figure_too_small_for_its_legend_is_one_error(tmp_path):
     """32 legend entries in the default 2.9 in: constrained layout collapsed (a warning, then the
     PNG anyway; with 8 panels at 0.5 in matplotlib spun for minutes)."""
-    from imm_ns.draw import png_bytes
-    from imm_ns.evaluate import evaluate
+    from imm_ns.figures.draw import png_bytes
+    from imm_ns.figures.evaluate import evaluate
     data = small(panels=[{"d": 2}],
                  series=[{"model": "imm", "quantity": "eta_ratio", "q": 0.01 * k, "column": f"c{k}"} for k in range(32)])
     s = parse_scene(data, "f.yaml")
@@ -392,7 +392,7 @@ def test_stale_temporary_files_of_dead_processes_are_cleaned(tmp_path):
     import subprocess
     import time
 
-    from imm_ns.records import _host, atomic_write
+    from imm_ns.figures.records import _host, atomic_write
     dead = subprocess.Popen(["true"])
     dead.wait()
     h = _host()

@@ -7,8 +7,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from imm_ns import ihs, imm
-from imm_ns.transport import coefficients
+from imm_ns.models import ihs, imm
+from imm_ns.models.transport import coefficients
 
 ALPHAS = np.linspace(0.0, 1.0, 41)
 DIMS = (2, 3, 4, 5)

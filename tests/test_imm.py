@@ -7,8 +7,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from imm_ns import imm
-from imm_ns.transport import coefficients
+from imm_ns.models import imm
+from imm_ns.models.transport import coefficients
 
 import reference as ref
 

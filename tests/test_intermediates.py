@@ -13,9 +13,9 @@ import warnings
 import numpy as np
 import pytest
 
-from imm_ns import ihs, imm
-from imm_ns.numerics import PoleWarning
-from imm_ns.transport import coefficients
+from imm_ns.models import ihs, imm
+from imm_ns.models.numerics import PoleWarning
+from imm_ns.models.transport import coefficients
 
 VARIANTS = {"imm": ("derived", "printed", "E1", "E2"), "ihs": ("derived", "printed", "E3", "E4")}
 

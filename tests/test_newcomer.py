@@ -47,7 +47,7 @@ def test_runtime_dependencies_cover_every_command():
 
 
 def test_accuracy_checks_out_before_measuring(tmp_path, monkeypatch):
-    import imm_ns.accuracy as study
+    import imm_ns.studies.accuracy as study
     monkeypatch.setattr(study, "run_study", lambda *a, **k: pytest.fail("measured before checking --out"))
     f = tmp_path / "file"
     f.write_text("x")
@@ -56,7 +56,7 @@ def test_accuracy_checks_out_before_measuring(tmp_path, monkeypatch):
 
 
 def test_accuracy_says_where_it_wrote(tmp_path, monkeypatch):
-    import imm_ns.accuracy as study
+    import imm_ns.studies.accuracy as study
     monkeypatch.setattr(study, "run_study", lambda out, quick: "table\n")
     r = run("accuracy", "--quick", "--out", str(tmp_path / "q"))
     assert r.exit_code == 0, r.output
@@ -94,7 +94,7 @@ def test_plot_claims_check_from_an_empty_folder(tmp_path):
     r = cli(["plot", "fig1", "--out", "out"], work, env)
     assert r.returncode == 0 and "DSMC" not in r.stderr, r.stderr
     assert sorted(p.name for p in work.iterdir()) == ["out"]
-    from imm_ns.records import read_csv
+    from imm_ns.figures.records import read_csv
     cols, _ = read_csv(work / "out" / "fig1.csv")
     assert np.isfinite(cols["a2_dsmc_ihs_d3"]).sum() == 9 and np.isfinite(cols["a2_dsmc_imm_d3"]).sum() == 9
     r = cli(["claims"], work, env)
@@ -218,7 +218,7 @@ def test_readme_cites_the_paper_not_a_local_path():
 
 
 def test_config_and_command_line_share_the_particle_minimum():
-    from imm_ns import scene
+    from imm_ns.figures import scene
     from imm_ns.dsmc import simulate
     assert scene.MIN_PARTICLES == simulate.MIN_PARTICLES
 

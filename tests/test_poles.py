@@ -14,9 +14,9 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from imm_ns import numerics
-from imm_ns.numerics import DD, PoleWarning, two_prod, two_sum
-from imm_ns.transport import coefficients
+from imm_ns.models import numerics
+from imm_ns.models.numerics import DD, PoleWarning, two_prod, two_sum
+from imm_ns.models.transport import coefficients
 
 import reference as ref
 
@@ -144,7 +144,7 @@ def test_double_double_primitives():
 
 def test_refinement_broadcasts_over_d():
     """The functions broadcast over d as well as alpha; the refined path too (same values as scalars)."""
-    from imm_ns import imm
+    from imm_ns.models import imm
     a = np.array([[1 / 3 + 3e-13], [1 / 9 - 2e-13], [0.3]])
     d = np.array([2, 3, 4])
     with warnings.catch_warnings():

@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from imm_ns.transport import coefficients
+from imm_ns.models.transport import coefficients
 
 params = st.fixed_dictionaries({
     "d": st.integers(2, 6),
@@ -39,8 +39,8 @@ import mpmath as mp  # noqa: E402
 from hypothesis import note  # noqa: E402
 
 import reference as ref  # noqa: E402
-from imm_ns import imm  # noqa: E402
-from imm_ns.numerics import condition  # noqa: E402
+from imm_ns.models import imm  # noqa: E402
+from imm_ns.models.numerics import condition  # noqa: E402
 
 KEYS = ("a2", "Delta", "eta", "kappa", "mu", "eD", "eta_ratio", "kappa_ratio")
 
@@ -52,7 +52,7 @@ def _imm_condition(a, d, q, xi):
                float(condition(n21, xi / 2, -(q + 1.5) * z)))
 
 
-@pytest.mark.filterwarnings("ignore::imm_ns.numerics.PoleWarning")   # expected where a draw lands on a pole;
+@pytest.mark.filterwarnings("ignore::imm_ns.models.numerics.PoleWarning")   # expected where a draw lands on a pole;
 @settings(max_examples=150, deadline=None)                           # the warning itself: test_stability.py
 @given(model=st.sampled_from(["imm", "ihs"]), a=st.floats(0.0, 1.0), d=st.integers(2, 8),
        q=st.floats(0.0, 3.0), xi_over=st.floats(0.0, 1e3), threshold=st.booleans())

@@ -5,7 +5,7 @@ import pytest
 import yaml
 
 from imm_ns.errors import InputError
-from imm_ns.scene import find_config, load_scene, parse_scene
+from imm_ns.figures.scene import find_config, load_scene, parse_scene
 
 BASE = yaml.safe_load(find_config("fig3").read_text())
 
@@ -56,7 +56,7 @@ CASES = [
 def test_bad_config_is_one_line_error(path, value, message):
     data = _with(path, value)
     if message is None:
-        from imm_ns.evaluate import evaluate
+        from imm_ns.figures.evaluate import evaluate
         with pytest.raises(InputError, match="no steady state") as exc:
             evaluate(parse_scene(data, "fig3.yaml"))
     else:
@@ -99,7 +99,7 @@ def test_bad_mathtext_names_the_label(tmp_path):
     from click.testing import CliRunner
 
     from imm_ns.cli import main
-    from imm_ns.scene import find_config
+    from imm_ns.figures.scene import find_config
     cfg = tmp_path / "bad.yaml"
     cfg.write_text(find_config("fig3").read_text().replace('label: "(a) $d=2$"', 'label: "(a) $d=\\\\frac{2$"'))
     assert "frac" in cfg.read_text()
@@ -116,7 +116,7 @@ def test_unsafe_yaml_tag_is_refused(tmp_path):
 
 
 def test_every_shipped_config_parses():
-    from imm_ns.scene import builtin_names
+    from imm_ns.figures.scene import builtin_names
     for name in builtin_names():
         scene = load_scene(find_config(name))
         assert scene.name == name == scene.output
@@ -128,7 +128,7 @@ def test_fig2_has_difference_insets_and_bad_insets_are_one_line_errors():
 
     import yaml
 
-    from imm_ns.scene import find_config, load_builtin, parse_scene
+    from imm_ns.figures.scene import find_config, load_builtin, parse_scene
     scene = load_builtin("fig2")
     assert all(p.inset is not None and (p.inset.a, p.inset.b) == (2, 1) for p in scene.panels)
     assert scene.series[2].quantity == "Delta_quadratic" and scene.series[1].quantity == "Delta"

@@ -6,10 +6,10 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from imm_ns import ihs, imm
+from imm_ns.models import ihs, imm
 from imm_ns.errors import NoSteadyStateError
-from imm_ns.numerics import PoleWarning
-from imm_ns.transport import coefficients
+from imm_ns.models.numerics import PoleWarning
+from imm_ns.models.transport import coefficients
 
 import reference as ref
 
@@ -103,7 +103,7 @@ def test_free_cooling_poles(d):
     poles = imm.free_cooling_poles(d, 0.5)
     a0 = (4 - d) / (3 * d)
     assert poles["kappa"] == [a0]
-    import imm_ns.numerics as nm
+    import imm_ns.models.numerics as nm
     nm._warned.discard("Eq. (5.12)")
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
@@ -153,7 +153,7 @@ def test_steady_state_poles_are_inf_not_noise(d, q):
 @pytest.mark.parametrize("model", ["imm", "ihs"])
 def test_exhaustive_sweep_against_mpmath(model):
     """Exhaustive (about 4 s, so in every run): d = 2..10, q = 0..3, xi*_s from the threshold to 10^3, alpha on a grid incl. 1 - 10^-k."""
-    from imm_ns.numerics import condition
+    from imm_ns.models.numerics import condition
     alphas = np.concatenate([np.linspace(0, 0.99, 34), NEAR_ONE[::2], [1.0]])
     qs = (0.0, 0.25, 0.5, 1.0, 2.0, 3.0) if model == "imm" else (0.5,)
     for d in range(2, 11):
@@ -187,9 +187,9 @@ def test_figures_draw_a_gap_at_poles():
     """The free-cooling kappa* of (5.12), d = 2, pole at alpha = 1/3: the drawn line has a gap there."""
     from pathlib import Path
 
-    from imm_ns.draw import break_at_poles, render
-    from imm_ns.evaluate import evaluate
-    from imm_ns.scene import load_scene
+    from imm_ns.figures.draw import break_at_poles, render
+    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.scene import load_scene
     scene = load_scene(Path(__file__).parents[1] / "examples" / "free_cooling.yaml")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PoleWarning)

@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from imm_ns import imm, unsteady
+from imm_ns.models import imm
+from imm_ns.unsteady import solver as unsteady
 from imm_ns.dsmc.transient import transient_replicas, transient_run
-from imm_ns.unsteady_moments import moment_trajectory
+from imm_ns.unsteady.moments import moment_trajectory
 
 D, Q, ALPHA, XI_S = 3, 0.5, 0.5, 1.0
 THETA = float(imm.theta_steady(ALPHA, D, Q, XI_S))

@@ -1,8 +1,8 @@
-"""The unsteady normal solution (imm_ns.unsteady): references, limits, selection, time evolution, CLI.
+"""The unsteady normal solution (imm_ns.unsteady.solver): references, limits, selection, time evolution, CLI.
 
 Where each expected value comes from is said in each test. References written here from the paper:
 a power series in xi* (q = 0) in mpmath, the closed moment equations for T and <c^4> integrated in
-time with scipy, and (slow) mpmath.odefun through ``imm_ns.unsteady_reference``.
+time with scipy, and (slow) mpmath.odefun through ``imm_ns.unsteady.reference``.
 """
 import csv
 import io
@@ -15,8 +15,9 @@ import pytest
 from click.testing import CliRunner
 from scipy.integrate import solve_ivp
 
-from imm_ns import imm, unsteady
-from imm_ns import unsteady_equations as eq
+from imm_ns.models import imm
+from imm_ns.unsteady import solver as unsteady
+from imm_ns.unsteady import equations as eq
 from imm_ns.cli import main
 from imm_ns.errors import InputError
 
@@ -148,7 +149,7 @@ def test_q_nonzero_against_radau(d, q, alpha, xi_s0):
 @pytest.mark.slow
 def test_against_mpmath_odefun():
     """d = 3, q = 1/2, alpha = 1/2, xi*_s = 1 (Figs. 3-6): both sides within 1e-10 of mpmath.odefun (~40 s)."""
-    from imm_ns.unsteady_reference import reference
+    from imm_ns.unsteady.reference import reference
     th = float(imm.theta_steady(0.5, 3, 0.5, 1.0))
     for pts in ([0.05, 0.9], [1.1, 20.0]):
         ref, _ = reference(pts, 3, 0.5, 0.5, th, dps=20, U=30)

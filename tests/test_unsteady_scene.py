@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from imm_ns import imm, unsteady
+from imm_ns.models import imm
+from imm_ns.unsteady import solver as unsteady
 from imm_ns.cli import main
 from imm_ns.errors import InputError
-from imm_ns.evaluate import evaluate
-from imm_ns.scene import load_builtin, parse_scene
+from imm_ns.figures.evaluate import evaluate
+from imm_ns.figures.scene import load_builtin, parse_scene
 
 
 def test_fig8_columns_are_the_normal_solution_with_the_steady_value_on_the_grid():

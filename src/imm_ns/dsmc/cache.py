@@ -35,7 +35,7 @@ from contextlib import contextmanager
 from dataclasses import asdict
 from pathlib import Path
 
-from ..records import atomic_write
+from imm_ns.figures.records import atomic_write
 
 REQUIRED = {"a2": float, "a2_err": float, "T": float, "T_err": float, "samples": int, "collisions": int,
             "wall_s": float, "xi_reached": float, "a2_theory": float, "params": dict, "sim_version": str,
@@ -55,7 +55,7 @@ def checksum(payload):
 
 def check_entry(entry, params, stopping):
     """Raise :class:`CorruptEntry` unless ``entry`` is a trustworthy result of ``params``/``stopping``."""
-    from .simulate import SIM_VERSION
+    from imm_ns.dsmc.simulate import SIM_VERSION
     if not isinstance(entry, dict):
         raise CorruptEntry(f"not a JSON object ({type(entry).__name__})")
     for key, kind in REQUIRED.items():
@@ -157,7 +157,7 @@ def read_checked(name, want, folder=None, resim=False, what="DSMC entry"):
     fields equal ``want`` (floats to 1e-12 relative) and whose simulator version is this one; None if
     there is none (a bad one is reported in one warning and ignored). Used for the transient and
     shear-flow results, whose payloads differ from a steady a2 run's."""
-    from .simulate import SIM_VERSION
+    from imm_ns.dsmc.simulate import SIM_VERSION
     if resim:
         return None
     for path in (cache_dir(folder) / name, SHIPPED / name):
@@ -216,7 +216,7 @@ def point_lock(params, stopping, folder=None, on_wait=None):
     except ImportError:                 # not POSIX: no lock
         yield
         return
-    from .simulate import Interrupted, stop_requested
+    from imm_ns.dsmc.simulate import Interrupted, stop_requested
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_suffix(".lock"), "a+") as fh:
         locked, told = True, False

@@ -31,11 +31,10 @@ from dataclasses import asdict, replace
 import numpy as np
 from numba import njit
 
-from . import kernel
-from .kernel import _remove_mean, load, normal, store
-from .rng import seed_state
-from .simulate import (SimParams, attempt_schedule, check_sim_params, collision_frequency, count_chunk, particle_state,
-                       theory, thermostat)
+from imm_ns.dsmc import kernel
+from imm_ns.dsmc.kernel import _remove_mean, load, normal, store
+from imm_ns.dsmc.rng import seed_state
+from imm_ns.dsmc.simulate import SimParams, attempt_schedule, check_sim_params, collision_frequency, count_chunk, particle_state, theory, thermostat
 
 HEAT_VERSION = 5
 
@@ -119,7 +118,7 @@ def rates(p):
     steady-state formulas. IMM: lam = nu (xi* + q zeta*), c_B = nu zeta* (exact). IHS (nu ~ T^1/2):
     zeta* depends on a2(xi*, theta), whose derivatives (Appendix B) add
     lam += -nu (3/2) xi* zeta*'(a2) Delta and c_B += nu zeta*'(a2) n d a2/dn (a few 1e-3 relative)."""
-    from ..transport import coefficients
+    from imm_ns.models.transport import coefficients
     nu = collision_frequency(p.model, p.d, p.q, 1.0)
     xi = theory(p)[0]
     c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
@@ -127,7 +126,7 @@ def rates(p):
     q = p.q if p.model == "imm" else 0.5
     lam, cb = nu * (xi + q * zeta), nu * zeta
     if p.model == "ihs":
-        from .. import ihs
+        from imm_ns.models import ihs
         a2 = float(c["a2"][0])
         h = 1e-6
         dz = float((ihs.cooling_rate(p.alpha, p.d, a2 + h) - ihs.cooling_rate(p.alpha, p.d, a2 - h)) / (2 * h))
@@ -264,7 +263,7 @@ def shape_weights(p, delta, delta_s):
     d/dxi*_s = d/dxi* + theta_s'(xi*_s) d/dtheta along the steady states): b = theta_s / ((1+q) xi*_s theta_s').
     X = xi* dg/dxi* (fixed theta) ~ (h1 - g0) / h (first order, one-sided: bias O(delta), measured in
     docs/dsmc_heatflux.md); Y = xi*_s dg/dxi*_s ~ (s+ - s-) / (2 delta_s) (steady states)."""
-    from ..transport import coefficients
+    from imm_ns.models.transport import coefficients
     q1 = 1 + theta_q(p)
     xi = theory(p)[0]
     e = 1e-4 * xi
@@ -445,7 +444,7 @@ def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5, start=None, PD=None):
 
 def theory_values(p):
     """(kappa*_s, mu*_s, e_D*) of the package's formulas at the parameters (IHS: the derived variant)."""
-    from ..transport import coefficients
+    from imm_ns.models.transport import coefficients
     xi = theory(p)[0]
     c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
     return float(c["kappa"][0]), float(c["mu"][0]), float(c["eD"][0])
@@ -470,7 +469,7 @@ def _save_checkpoint(path, key, runs, walls):
     as ``Simulation._save``), creating the cache folder if it does not exist yet."""
     import os
 
-    from ..records import temp_for
+    from imm_ns.figures.records import temp_for
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = temp_for(path)
     try:
@@ -544,8 +543,8 @@ def cached_heat(params, replicas=DEFAULT_REPLICAS, folder=None, resim=False, onl
     wall_s and ``cached`` (read, not measured; not stored)."""
     import json
 
-    from . import cache
-    from .simulate import SIM_VERSION
+    from imm_ns.dsmc import cache
+    from imm_ns.dsmc.simulate import SIM_VERSION
     key = heat_key(params, replicas)
     mine = cache.cache_dir(folder) / f"{key}.json"
     pj = json.loads(json.dumps(asdict(params), default=str))

@@ -36,7 +36,7 @@ from numba import carray, njit, types, uint64
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .rng import _R, FE as _FE, FN as _FN, KE as _KE, KNI as _KNI, RE as _RE, WE as _WE, WN as _WN
+from imm_ns.dsmc.rng import _R, FE as _FE, FN as _FN, KE as _KE, KNI as _KNI, RE as _RE, WE as _WE, WN as _WN
 
 LOOKAHEAD = 16          # attempts whose pair indices are drawn (and rows prefetched) ahead
 

@@ -33,12 +33,11 @@ from dataclasses import asdict, replace
 import numpy as np
 from numba import njit
 
-from .. import imm
-from ..transport import coefficients
-from . import kernel
-from .rng import seed_state
-from .simulate import (BATCHES, MIN_TAIL, attempt_schedule, check_sim_params,
-                       collision_frequency, count_chunk, mser5, tau_int, theory, thermostat)
+from imm_ns.models import imm
+from imm_ns.models.transport import coefficients
+from imm_ns.dsmc import kernel
+from imm_ns.dsmc.rng import seed_state
+from imm_ns.dsmc.simulate import BATCHES, MIN_TAIL, attempt_schedule, check_sim_params, collision_frequency, count_chunk, mser5, tau_int, theory, thermostat
 
 SHEAR_VERSION = "1"
 DEFAULT_A_STARS = (0.1, 0.15, 0.2)
@@ -353,7 +352,7 @@ def measure_eta(params, a_stars=DEFAULT_A_STARS, samples=2000, accuracy=None, ma
 
 def steady_temperature(params, samples=1500):
     """T_s of the unsheared state (the a2 simulator, unchanged) and its error."""
-    from .simulate import Simulation
+    from imm_ns.dsmc.simulate import Simulation
     r = Simulation(params).run(max_samples=samples)
     return r["T"], r["T_err"]
 
@@ -389,8 +388,8 @@ def cached_eta(params, samples=3000, a_stars=DEFAULT_A_STARS, folder=None, resim
     ``cached`` (whether it was read, not measured; not stored)."""
     import json
 
-    from . import cache
-    from .simulate import SIM_VERSION
+    from imm_ns.dsmc import cache
+    from imm_ns.dsmc.simulate import SIM_VERSION
     key = "eta-" + params.key(quantity="eta", samples=int(samples), a_stars=[float(a) for a in a_stars])
     mine = cache.cache_dir(folder) / f"{key}.json"
     hit = cache.read_checked(mine.name, {"params": json.loads(json.dumps(asdict(params), default=str)),

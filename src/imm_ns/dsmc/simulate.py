@@ -34,10 +34,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import ihs, imm
-from ..errors import InputError
-from ..state import THRESHOLD, check_model
-from .rng import seed_state
+from imm_ns.models import ihs, imm
+from imm_ns.errors import InputError
+from imm_ns.models.state import THRESHOLD, check_model
+from imm_ns.dsmc.rng import seed_state
 
 SIM_VERSION = "5"
 SCHEMES = ("exact", "split")
@@ -256,7 +256,7 @@ class Simulation:
     """One DSMC run; ``run()`` advances it until a stopping rule holds; resumable from a checkpoint."""
 
     def __init__(self, params, checkpoint=None, checkpoint_every=None):
-        from . import kernel                      # compiles (or loads cached) numba kernels
+        from imm_ns.dsmc import kernel  # compiles (or loads cached) numba kernels
         self.k = kernel
         self.p = check_sim_params(params)
         self.gamma, self.xi2 = thermostat(self.p)
@@ -276,7 +276,7 @@ class Simulation:
         """Resume from the checkpoint, or (corrupt: warned about once, moved aside) start afresh."""
         import warnings
 
-        from .cache import CorruptEntry
+        from imm_ns.dsmc.cache import CorruptEntry
         try:
             self._load()
         except CorruptEntry as exc:
@@ -353,7 +353,7 @@ class Simulation:
     def _save(self):
         """Write the checkpoint atomically through a temporary file of a unique name (two runs of the
         same point never share one), with a SHA-256 digest of every array."""
-        from ..records import temp_for
+        from imm_ns.figures.records import temp_for
         arrays = self._arrays()
         fd, tmp = temp_for(self.checkpoint)
         try:
@@ -367,7 +367,7 @@ class Simulation:
 
     def _load(self):
         """Restore a checkpoint, checking everything before trusting it (raises CorruptEntry)."""
-        from .cache import CorruptEntry
+        from imm_ns.dsmc.cache import CorruptEntry
         n, d = self.p.particles, self.p.d
         try:
             with open(self.checkpoint, "rb") as fh, np.load(fh, allow_pickle=False) as z:

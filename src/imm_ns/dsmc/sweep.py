@@ -18,9 +18,9 @@ import threading
 import time
 from contextlib import contextmanager
 
-from ..errors import SweepInterrupted
-from . import cache
-from .simulate import Interrupted, Simulation, clear_stop, request_stop, stop_requested
+from imm_ns.errors import SweepInterrupted
+from imm_ns.dsmc import cache
+from imm_ns.dsmc.simulate import Interrupted, Simulation, clear_stop, request_stop, stop_requested
 
 STOP_GRACE_S = 4.0          # how long interrupted workers get to write their checkpoints
 
@@ -189,7 +189,7 @@ def _stop_pool(pool, futures, grace=STOP_GRACE_S):
 
 def check_workers(workers, where="--workers"):
     """A worker count: an integer >= 1 (None: all cores)."""
-    from ..errors import InputError
+    from imm_ns.errors import InputError
     if workers is None:
         return None
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:

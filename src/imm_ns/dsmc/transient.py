@@ -1,5 +1,5 @@
 """DSMC transients of the homogeneous driven gas from a Maxwellian at T0 != T_s: the time evolution
-that the unsteady normal solution (:mod:`imm_ns.unsteady`) is to describe.
+that the unsteady normal solution (:mod:`imm_ns.unsteady.solver`) is to describe.
 
 The bath is the steady one of :class:`~imm_ns.dsmc.simulate.Simulation` (T_s = 1); only the initial
 velocities are scaled by sqrt(T0). The collision rate n nu(T)/2, nu = T^q, is held for one chunk, so
@@ -7,7 +7,7 @@ chunks are kept short: at most ``fraction`` of the usual two collisions per part
 duration ``eps`` T/|dT/dt| (dT/dt of the exact temperature equation (3.2)), so that T changes by
 less than a fraction eps within a chunk. Each chunk records t, T and a2 as the steady runs do
 (conditional moments at a random instant). IMM only: its moment
-equations (:mod:`imm_ns.unsteady_moments`) are exact, so each replica must follow them up to
+equations (:mod:`imm_ns.unsteady.moments`) are exact, so each replica must follow them up to
 fluctuations and the O(1/N) bias; R replicas (seeds seed + r) give means with error bars.
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .simulate import SimParams, Simulation
+from imm_ns.dsmc.simulate import SimParams, Simulation
 
 
 def transient_run(d, q, alpha, xi_s, T0, particles=10_000, seed=0, t_end=20.0, fraction=0.05, eps=0.005,
@@ -58,7 +58,7 @@ def _key(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end):
     import hashlib
     import json
 
-    from .simulate import SIM_VERSION
+    from imm_ns.dsmc.simulate import SIM_VERSION
     blob = json.dumps({"v": SIM_VERSION, "kind": "transient", "d": d, "q": q, "alpha": alpha, "xi_s": xi_s, "T0": T0,
                        "replicas": replicas, "particles": particles, "seed": seed, "t_end": t_end}, sort_keys=True)
     return "transient-" + hashlib.sha256(blob.encode()).hexdigest()[:20]
@@ -71,8 +71,8 @@ def cached_replicas(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end=20.0
     ``only_cached``: None instead of simulating."""
     import time
 
-    from . import cache
-    from .simulate import SIM_VERSION
+    from imm_ns.dsmc import cache
+    from imm_ns.dsmc.simulate import SIM_VERSION
     name = _key(d, q, alpha, xi_s, T0, replicas, particles, seed, t_end) + ".json"
     mine = cache.cache_dir(folder) / name
     hit = cache.read_checked(name, {"d": d, "q": q, "alpha": alpha, "xi_s": xi_s, "T0": T0, "replicas": replicas,

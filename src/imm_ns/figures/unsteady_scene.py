@@ -1,8 +1,8 @@
 """Figures against xi*/xi*_s at fixed theta (``kind: unsteady``, Figs. 7-8): config -> scene ->
-columns (the IMM normal solution of :mod:`imm_ns.unsteady`, trajectories of the exact moment
+columns (the IMM normal solution of :mod:`imm_ns.unsteady.solver`, trajectories of the exact moment
 equations, DSMC transients) -> CSV -> PNG, as the alpha figures do.
 
-Config (every key checked; ``yaml.safe_load`` and the limits of :mod:`imm_ns.scene`)::
+Config (every key checked; ``yaml.safe_load`` and the limits of :mod:`imm_ns.figures.scene`)::
 
     figure: fig7
     kind: unsteady
@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError, MissingResultError
-from .state import as_number
+from imm_ns.errors import InputError, MissingResultError
+from imm_ns.models.state import as_number
 
 KINDS = ("alpha", "unsteady")
 TOP_KEYS = {"figure", "kind", "description", "params", "xi_ratio", "panels", "series", "trajectories", "simulated",
@@ -117,7 +117,7 @@ def _theta(v, where):
 
 
 def _numbers(v, where, lo, hi, most=MAX_T0):
-    from .scene import _list
+    from imm_ns.figures.scene import _list
     vals = tuple(as_number(x, f"{where}[{k}]") for k, x in enumerate(_list(v, where, most=most)))
     bad = [x for x in vals if not lo <= x <= hi]
     if bad:
@@ -126,9 +126,9 @@ def _numbers(v, where, lo, hi, most=MAX_T0):
 
 
 def parse_unsteady(data, source="<config>"):
-    """A ``kind: unsteady`` config (already read and size-checked by :func:`imm_ns.scene.load_scene`)."""
-    from .scene import _label, _list, _mapping, _pair, _str, _style
-    from .unsteady import _check
+    """A ``kind: unsteady`` config (already read and size-checked by :func:`imm_ns.figures.scene.load_scene`)."""
+    from imm_ns.figures.scene import _label, _list, _mapping, _pair, _str, _style
+    from imm_ns.unsteady.solver import _check
     _mapping(data, source, TOP_KEYS)
     name = _str(data.get("figure", "figure"), f"{source}: figure", most=100)
     params = _mapping(data.get("params") or {}, f"{source}: params", {"q", "alpha"})
@@ -194,6 +194,11 @@ def parse_unsteady(data, source="<config>"):
         figsize=_pair(fs, f"{source}: figsize", kind=("figsize", min(len(panels), 2))) if fs is not None else None)
 
 
+# DOP853 at rtol 1e-12 accumulates ~1e-11 relative in M4 and T^2 over a trajectory; a2 = M4/(d(d+2)T^2) - 1
+# is then reproducible to ~1e-10 absolute, not to rounding (measured: 7e-11 between two CPUs of the same
+# NumPy and SciPy): the golden comparison of the trajectory columns uses this absolute tolerance.
+TRAJECTORY_ATOL = 1e-9
+
 # --- scene -> columns ---------------------------------------------------------------------------------
 
 def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None):
@@ -202,8 +207,8 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None):
     (``_x``, ``_a2``, ``_a2_err``, NaN-padded)."""
     import warnings
 
-    from . import unsteady
-    from .unsteady_moments import moment_trajectory
+    from imm_ns.unsteady import solver as unsteady
+    from imm_ns.unsteady.moments import moment_trajectory
     x = scene.x
     cols = {"xi_ratio": x}
     described = {}
@@ -222,9 +227,10 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None):
         for T0, a0, stem in tr.stems():
             t, xi, a2 = moment_trajectory(tr.d, scene.q, scene.alpha, xs, T0, a0, t_end=60.0, num=n - 1)
             cols[stem + "_x"], cols[stem + "_a2"] = xi / xs, a2
-            described[stem] = {"moment_equations": True, "d": tr.d, "theta": tr.theta, "T0": T0, "a2_0": a0}
+            described[stem] = {"moment_equations": True, "d": tr.d, "theta": tr.theta, "T0": T0, "a2_0": a0,
+                                "atol": TRAJECTORY_ATOL}
     if scene.simulated and sim != "off":
-        from .dsmc.transient import cached_replicas
+        from imm_ns.dsmc.transient import cached_replicas
         for m in scene.simulated:
             xs = unsteady.steady_point(m.d, scene.q, scene.alpha, m.theta)
             for T0, seed, stem in m.stems():
@@ -251,7 +257,7 @@ def render_unsteady(scene, columns):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from .draw import RC
+    from imm_ns.figures.draw import RC
     n = len(scene.panels)
     x = np.asarray(columns["xi_ratio"], float)
     one = int(np.argmin(np.abs(x - 1)))

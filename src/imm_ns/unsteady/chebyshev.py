@@ -1,6 +1,6 @@
 """Piecewise Chebyshev collocation for linear first-order ODEs dz/ds = R(s) z - F(s), marched panel by panel.
 
-Used by :mod:`imm_ns.unsteady`. On each panel the solution is the polynomial of degree ``n`` through
+Used by :mod:`imm_ns.unsteady.solver`. On each panel the solution is the polynomial of degree ``n`` through
 the n + 1 Chebyshev-Lobatto points that takes the given value at the panel's first point and
 satisfies the ODE at the other n points. The collocation includes the panel's last point, so a
 fast-decaying mode (R -> -inf) is damped to zero, not carried along (R(inf) = 0, like Radau IIA):

@@ -11,11 +11,11 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .evaluate import evaluate
-from .records import ATOL, RTOL, Mismatch, compare, read_csv, write_csv
-from .scene import builtin_names, load_builtin
+from imm_ns.figures.evaluate import evaluate
+from imm_ns.figures.records import ATOL, RTOL, Mismatch, column_atol, compare, read_csv, write_csv
+from imm_ns.figures.scene import builtin_names, load_builtin
 
-SHIPPED_GOLDEN = Path(__file__).resolve().parent / "data" / "golden"
+SHIPPED_GOLDEN = Path(__file__).resolve().parents[1] / "data" / "golden"
 WORST = 5
 
 
@@ -69,7 +69,8 @@ def check_all(golden, workdir=None, rtol=RTOL, atol=ATOL, cache=None):
             if not gold.is_file():
                 report.problems[name] = [f"{gold}: golden file missing (imm-ns check --regenerate --golden DIR writes it)"]
                 continue
-            probs = compare(path.name, read_csv(gold)[0], read_csv(path)[0], rtol=rtol, atol=atol)
+            new, meta = read_csv(path)
+            probs = compare(path.name, read_csv(gold)[0], new, rtol=rtol, atol=atol, atol_of=column_atol(meta))
             if probs:
                 report.problems[name] = probs
     return report

@@ -11,9 +11,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import ihs, imm
-from .errors import MissingResultError
-from .transport import coefficients
+from imm_ns.models import ihs, imm
+from imm_ns.errors import MissingResultError
+from imm_ns.models.transport import coefficients
 
 GRID = np.linspace(0.0, 1.0, 1001)
 
@@ -236,8 +236,8 @@ def dsmc_agreement(cache=None):
     would fail 35 % of the time over 9 points for a perfect simulator); C14 for IHS, where (b7) is the
     first Sonine approximation: agreement means the same rule, so a resolved difference is a finding.
     """
-    from .evaluate import evaluate
-    from .scene import load_builtin
+    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.scene import load_builtin
     where, check = "Sec. III, Fig. 1 text", "Fig. 1's DSMC (N = 10^5, error ~5e-5), judged by its error bars: " \
                                           "every |z| < 3 and mean z^2 < 2.2, z = (DSMC - theory)/error"
     sentences = {"imm": "the simulation data show excellent agreement with (3.13) for IMM, even for quite small alpha",
@@ -280,9 +280,9 @@ def transport_dsmc(cache=None):
     of kappa*, mu* (dsmc/heatflux.py) and the IMM eta points of Fig. 3, by the z rule of C13. C16 (IHS,
     Appendix B, first Sonine approximation, the dashed lines of Figs. 3-5): the IHS DSMC points of Figs. 3-5
     by the same rule; a resolved difference is a finding about the approximation, reported with its size."""
-    from .dsmc.heatflux import cached_heat, validation_points
-    from .evaluate import evaluate
-    from .scene import load_builtin
+    from imm_ns.dsmc.heatflux import cached_heat, validation_points
+    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.scene import load_builtin
     check = "DSMC measurements of the coefficients themselves (docs/dsmc_transport.md, docs/dsmc_heatflux.md), " \
             "judged by their replica-calibrated error bars: every |z| < 3 and mean z^2 < 2.2"
     s15 = "the exact forms of eta*_s, kappa*_s, mu*_s and e_D* of driven IMM, Eqs. (5.14)-(5.17)"

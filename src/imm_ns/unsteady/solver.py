@@ -10,7 +10,7 @@ equations from ever hotter (or colder) initial states approach (``docs/unsteady.
 
 Numerics: on each side the variable rho = ln(xi*/(xi*_s - xi*)) (below) or ln(xi*/xi*_s - 1) (above)
 maps the side to the real line and makes every equation regular (the singular factor
-Lambda* cancels against d xi*/d rho); piecewise Chebyshev collocation (:mod:`imm_ns.chebyshev`)
+Lambda* cancels against d xi*/d rho); piecewise Chebyshev collocation (:mod:`imm_ns.unsteady.chebyshev`)
 marches from the far end toward xi*_s, the direction in which the other solutions die out.
 """
 from __future__ import annotations
@@ -20,9 +20,9 @@ import time
 
 import numpy as np
 
-from . import chebyshev as cheb
-from . import unsteady_equations as eq
-from .errors import InputError
+from imm_ns.unsteady import chebyshev as cheb
+from imm_ns.unsteady import equations as eq
+from imm_ns.errors import InputError
 
 NAMES = eq.NAMES
 THETA_MAX = 1e3
@@ -31,7 +31,7 @@ RATIO_MAX = 1e8                  # xi*/xi*_s solved above; beyond, a2 = a2_s + v
 
 
 def _check(d, q, alpha, theta):
-    from .state import as_number
+    from imm_ns.models.state import as_number
     d = as_number(d, "d", integer=True, what="an integer >= 2")
     if d < 2:
         raise InputError(f"d: expected an integer >= 2, got {d}; allowed: integers >= 2")
@@ -47,7 +47,7 @@ def _check(d, q, alpha, theta):
     if alpha == 1 and theta == 0:
         raise InputError("theta: alpha = 1 with theta = 0 has no steady state (the gas heats for ever, xi*_s = 0); "
                          "allowed: theta > 0 when alpha = 1")
-    from .state import D_MAX, Q_MAX
+    from imm_ns.models.state import D_MAX, Q_MAX
     if d > D_MAX or q > Q_MAX or theta > THETA_MAX:
         raise InputError(f"d = {d}, q = {q:g}, theta = {theta:g}: outside the domain of the unsteady solver "
                          f"(docs/unsteady.md); allowed: d <= {D_MAX}, q <= {Q_MAX:g}, theta <= {THETA_MAX:g}")
@@ -331,19 +331,19 @@ REFERENCE_POINTS = ((0.05, 0.5, 0.9), (1.1, 2.0, 20.0))
 
 def accuracy_points(tolerances=(1e-4, 1e-6, 1e-8, 1e-10, 1e-12), reference=None, repeats=5):
     """(tolerance, error, seconds) rows: the solver against the mpmath.odefun reference
-    (:mod:`imm_ns.unsteady_reference`, 20 digits) at :data:`REFERENCE_CASE`, both sides.
+    (:mod:`imm_ns.unsteady.reference`, 20 digits) at :data:`REFERENCE_CASE`, both sides.
 
     ``error`` is the largest relative error of the six quantities at :data:`REFERENCE_POINTS` (x xi*_s);
     ``seconds`` the best of ``repeats`` solver calls. ``reference`` may pass precomputed reference values
     (list of 6-tuples, points in order); computing them takes about a minute.
     """
-    from . import imm
+    from imm_ns.models import imm
     d, q, alpha, xi_s = REFERENCE_CASE
     theta = float(imm.theta_steady(alpha, d, q, xi_s))
     xs = steady_point(d, q, alpha, theta)
     pts = [[r * xs for r in side] for side in REFERENCE_POINTS]
     if reference is None:
-        from .unsteady_reference import reference as ref_fn
+        from imm_ns.unsteady.reference import reference as ref_fn
         reference = [tuple(float(v) for v in row) for side in pts for row in ref_fn(side, d, q, alpha, theta, dps=20,
                                                                                      U=30)[0]]
     ref = np.array(reference)

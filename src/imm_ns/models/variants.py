@@ -9,7 +9,7 @@ formula uses the form derived from the paper's definitions. Names:
 """
 from __future__ import annotations
 
-from .errors import InputError
+from imm_ns.errors import InputError
 
 ERRATA = {
     "E1": ("imm", "Eq. (3.13), closed form of a2,s: numerator 6(1-a)^2 and xi-term / (1+a)^2"),

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import json
 
-from .errors import InputError, MissingResultError, NoSteadyStateError
-from .ihs import Q_HS
-from .transport import FREE_COOLING, coefficients
-from .variants import variant_name
+from imm_ns.errors import InputError, MissingResultError, NoSteadyStateError
+from imm_ns.models.ihs import Q_HS
+from imm_ns.models.transport import FREE_COOLING, coefficients
+from imm_ns.models.variants import variant_name
 
 
 SIM_FIELDS = (("", "a2"), ("_err", "a2_err"), ("_xi_reached", "xi_reached"), ("_particles", "particles"),
@@ -20,10 +20,10 @@ def evaluate(scene, sim="run", cache=None, resim=False, workers=None, scheduler=
     quantities of it the scene plots. ``sim``: 'run' simulates the scene's DSMC series that are
     not cached, 'cache' uses cached results only (missing: an error), 'off' skips them.
     ``report``: a function of one line of text, told about the DSMC points being simulated.
-    A ``kind: unsteady`` scene is evaluated by :func:`imm_ns.unsteady_scene.evaluate_unsteady`.
+    A ``kind: unsteady`` scene is evaluated by :func:`imm_ns.figures.unsteady_scene.evaluate_unsteady`.
     """
     if getattr(scene, "kind", "alpha") == "unsteady":
-        from .unsteady_scene import evaluate_unsteady
+        from imm_ns.figures.unsteady_scene import evaluate_unsteady
         return evaluate_unsteady(scene, sim, cache, resim, report)
     computed = {}
     fc = any(s.quantity in FREE_COOLING for s in scene.series)
@@ -53,8 +53,8 @@ def _simulated(scene, sim, cache, resim, workers, scheduler, described, report=N
     """The DSMC columns: value, error, xi reached, N and samples at the simulated alpha (NaN elsewhere)."""
     import numpy as np
 
-    from .dsmc.simulate import SimParams
-    from .dsmc.sweep import run_points, stopping_rule
+    from imm_ns.dsmc.simulate import SimParams
+    from imm_ns.dsmc.sweep import run_points, stopping_rule
     jobs = []
     for stem, i, k in scene.sim_columns():
         m, d = scene.simulated[k], scene.panels[i].d
@@ -91,8 +91,8 @@ def _simulated(scene, sim, cache, resim, workers, scheduler, described, report=N
                                "accuracy": m.accuracy, "simulator": r["sim_version"]}
     eta_jobs = [j for j in jobs if j[2].quantity == "eta_ratio"]
     if eta_jobs:
-        from .dsmc.shear import cached_eta
-        from .imm import shear_viscosity_elastic
+        from imm_ns.dsmc.shear import cached_eta
+        from imm_ns.models.imm import shear_viscosity_elastic
         for stem, a, m, params in eta_jobs:
             if params.beta == 0 or params.xi == "threshold":
                 raise InputError(f"{scene.source}: simulated eta_ratio needs a drag: beta > 0 and a number for xi")
@@ -108,8 +108,8 @@ def _simulated(scene, sim, cache, resim, workers, scheduler, described, report=N
                                "simulator": r["sim_version"]}
     heat_jobs = [j for j in jobs if j[2].quantity in ("kappa_ratio", "mu", "eD")]
     if heat_jobs:
-        from .dsmc.heatflux import cached_heat, cached_heat_many
-        from .imm import thermal_conductivity_elastic
+        from imm_ns.dsmc.heatflux import cached_heat, cached_heat_many
+        from imm_ns.models.imm import thermal_conductivity_elastic
         if sim != "cache":                  # the missing points first, in parallel (one process per point)
             cached_heat_many([j[3] for j in heat_jobs], folder=cache, resim=resim, workers=workers, report=report)
         for stem, a, m, params in heat_jobs:

@@ -1,5 +1,5 @@
 r"""The closed homogeneous moment equations of driven IMM in time: the physical arbiter of the
-unsteady normal solution (:mod:`imm_ns.unsteady`).
+unsteady normal solution (:mod:`imm_ns.unsteady.solver`).
 
 Units m = n = A = 1 and the bath chosen so that T_s = 1 (then nu_s = 1, xi_b^2 = xi*_s and
 gamma_b = gamma*_s = (xi*_s - zeta*)/2, Eqs. (3.8), (3.9.1)):
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import imm
+from imm_ns.models import imm
 
 
 def moment_trajectory(d, q, alpha, xi_s, T0, a20, t_end=400.0, num=3000):

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .errors import InputError, OutputError
+from imm_ns import __version__
+from imm_ns.errors import InputError, OutputError
 
 RTOL = 1e-9
 ATOL = 1e-13
@@ -223,8 +223,17 @@ class Mismatch:
                 f"got {self.got:.17g}, relative error {self.rel:.3g}")
 
 
-def compare(name, golden, new, rtol=RTOL, atol=ATOL):
-    """Mismatches between two records (dicts of columns), worst first; structural ones as strings."""
+def column_atol(meta):
+    """{column stem: absolute tolerance} of the columns whose metadata declare one (``"atol"``): the
+    integrated trajectories of Fig. 7, reproducible only to the integrator's accuracy, not to rounding."""
+    return {stem: float(m["atol"]) for stem, m in (meta.get("columns") or {}).items()
+            if isinstance(m, dict) and isinstance(m.get("atol"), (int, float))}
+
+
+def compare(name, golden, new, rtol=RTOL, atol=ATOL, atol_of=None):
+    """Mismatches between two records (dicts of columns), worst first; structural ones as strings.
+    ``atol_of``: {column stem: absolute tolerance} (:func:`column_atol`) for the columns ``stem`` or
+    ``stem_*``, used where it is larger than ``atol``."""
     problems = []
     if list(golden) != list(new):
         missing = [c for c in golden if c not in new]
@@ -236,12 +245,14 @@ def compare(name, golden, new, rtol=RTOL, atol=ATOL):
         return [f"{name}: {len(golden[xname])} rows expected, got {len(new[xname])}"]
     alpha = golden[xname]
     bad = []
+    stems = sorted((atol_of or {}).items(), key=lambda kv: -len(kv[0]))
     for col in golden:
         e, g = golden[col], new[col]
+        tol = max([atol] + [t for stem, t in stems if col == stem or col.startswith(stem + "_")][:1])
         same_nan = np.isnan(e) & np.isnan(g)
         same_inf = np.isinf(e) & (e == g)
         with np.errstate(invalid="ignore"):
-            ok = same_nan | same_inf | (np.abs(g - e) <= atol + rtol * np.abs(e))
+            ok = same_nan | same_inf | (np.abs(g - e) <= tol + rtol * np.abs(e))
         for k in np.flatnonzero(~ok):
             bad.append(Mismatch(name, col, float(alpha[k]), float(e[k]), float(g[k]), xname))
     bad.sort(key=lambda m: -m.rel)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
+from imm_ns.errors import InputError
 
 MODELS = ("imm", "ihs")
 THRESHOLD = "threshold"

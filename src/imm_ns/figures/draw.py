@@ -13,7 +13,7 @@ from matplotlib import rc_context
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .errors import InputError
+from imm_ns.errors import InputError
 
 RC = {
     "font.family": "serif",
@@ -157,7 +157,7 @@ def png_bytes(scene, columns):
         warnings.filterwarnings("error", message="constrained_layout not applied", category=UserWarning)
         try:
             if getattr(scene, "kind", "alpha") == "unsteady":
-                from .unsteady_scene import render_unsteady
+                from imm_ns.figures.unsteady_scene import render_unsteady
                 fig = render_unsteady(scene, columns)
             else:
                 fig = render(scene, columns)

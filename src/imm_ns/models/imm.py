@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .numerics import DD, at, divide, two_sum
+from imm_ns.models.numerics import DD, at, divide, two_sum
 
 __all__ = [
     "nu_0_2", "nu_2_0", "nu_2_1", "nu_4_0", "lambda_1", "lambda_2",

@@ -1,7 +1,7 @@
 """All steady-state coefficients of one model at once: the single entry point
 used by the figures, the table and the tests.
 
->>> from imm_ns.transport import coefficients
+>>> from imm_ns.models.transport import coefficients
 >>> c = coefficients("imm", [0.5, 1.0], d=3, q=0.5, beta=0.5, xi=1.0)
 >>> float(c["eta_ratio"][1])
 1.0
@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import ihs, imm
-from .errors import NoSteadyStateError
-from .numerics import warn_once
-from .state import THRESHOLD, check_alpha, check_model, check_params
-from .variants import parse_variant
+from imm_ns.models import ihs, imm
+from imm_ns.errors import NoSteadyStateError
+from imm_ns.models.numerics import warn_once
+from imm_ns.models.state import THRESHOLD, check_alpha, check_model, check_params
+from imm_ns.models.variants import parse_variant
 
 QUANTITIES = {
     "xi": r"$\xi^*_\mathrm{s}$",

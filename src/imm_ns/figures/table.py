@@ -6,10 +6,10 @@ import io
 import json
 import math
 
-from . import __version__
-from .ihs import Q_HS
-from .transport import coefficients
-from .variants import ERRATA, parse_variant, variant_name
+from imm_ns import __version__
+from imm_ns.models.ihs import Q_HS
+from imm_ns.models.transport import coefficients
+from imm_ns.models.variants import ERRATA, parse_variant, variant_name
 
 COLUMNS = ("model", "d", "q", "beta", "xi", "alpha", "a2", "Delta", "eta", "eta_ratio",
            "kappa", "kappa_ratio", "mu", "eD")

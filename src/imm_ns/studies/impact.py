@@ -5,9 +5,9 @@ import dataclasses
 
 import numpy as np
 
-from .evaluate import evaluate
-from .scene import builtin_names, load_builtin
-from .variants import ERRATA
+from imm_ns.figures.evaluate import evaluate
+from imm_ns.figures.scene import builtin_names, load_builtin
+from imm_ns.models.variants import ERRATA
 
 
 def errata_impact():

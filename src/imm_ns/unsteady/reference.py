@@ -1,4 +1,4 @@
-r"""Independent high-precision reference for :mod:`imm_ns.unsteady` (mpmath; test and accuracy use only).
+r"""Independent high-precision reference for :mod:`imm_ns.unsteady.solver` (mpmath; test and accuracy use only).
 
 Written again from the paper, sharing no code with the solver: the rates (2.17)-(2.20) and
 (2.12.1) are transcribed here, the six equations (4.16), (4.18.1), (5.4)-(5.6), (5.10) are taken in

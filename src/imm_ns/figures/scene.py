@@ -17,11 +17,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .errors import InputError
-from .evaluate import SIM_FIELDS
-from .state import alpha_grid, as_number, check_model, check_params
-from .transport import ONLY, QUANTITIES
-from .variants import ERRATA, parse_variant, variant_name
+from imm_ns.errors import InputError
+from imm_ns.figures.evaluate import SIM_FIELDS
+from imm_ns.models.state import alpha_grid, as_number, check_model, check_params
+from imm_ns.models.transport import ONLY, QUANTITIES
+from imm_ns.models.variants import ERRATA, parse_variant, variant_name
 
 STYLE_KEYS = {"color": str, "linestyle": str, "linewidth": float, "marker": str, "markersize": float, "zorder": float}
 TOP_KEYS = {"figure", "description", "params", "alpha", "panels", "series", "simulated", "axes", "output", "figsize"}
@@ -355,7 +355,7 @@ def _inset(raw, where, n_series):
 
 def parse_scene(data, source="<config>"):
     """Build a :class:`Scene` from the mapping ``data`` (a loaded YAML document); ``kind: unsteady``
-    (figures against xi*/xi*_s at fixed theta) builds an :class:`imm_ns.unsteady_scene.UnsteadyScene`."""
+    (figures against xi*/xi*_s at fixed theta) builds an :class:`imm_ns.figures.unsteady_scene.UnsteadyScene`."""
     w = str(source)
     if data is None:
         raise InputError(f"{w}: the config is empty; expected a YAML mapping with the keys figure, params, alpha, "
@@ -365,7 +365,7 @@ def parse_scene(data, source="<config>"):
                          f"{ {list: 'list', str: 'string'}.get(type(data), type(data).__name__)}")
     _check_numbers(data, w)
     if "kind" in data:
-        from .unsteady_scene import KINDS, parse_unsteady
+        from imm_ns.figures.unsteady_scene import KINDS, parse_unsteady
         if data["kind"] not in KINDS:
             raise InputError(f"{w}: kind: unknown kind {_show(data['kind'])}; allowed: {', '.join(KINDS)}")
         if data["kind"] == "unsteady":
@@ -540,7 +540,7 @@ def load_scene(path, label=None):
 
 def builtin_dir():
     """The folder of the configs shipped with the package (``configs/`` in the repository)."""
-    return Path(__file__).parent / "configs"
+    return Path(__file__).resolve().parents[1] / "configs"
 
 
 def builtin_names():

@@ -9,8 +9,8 @@ import warnings
 
 import numpy as np
 
-from . import __version__
-from .errors import InputError
+from imm_ns import __version__
+from imm_ns.errors import InputError
 
 COLUMNS = ("model", "d", "q", "theta", "xi", "xi_s", "alpha", "a2", "a2_theta", "eta", "kappa", "mu", "eD")
 EXTRA = ("xi_ratio", "valid", "reason")
@@ -24,7 +24,7 @@ class NoNormalSolutionWarning(UserWarning):
 
 def parse_xi_list(text, xi_s, where="--xi"):
     """``'0.5,xi_s,2'`` or ``'START:STOP:NUM'`` -> array of xi* > 0 (``xi_s`` is the steady point itself)."""
-    from .state import as_number
+    from imm_ns.models.state import as_number
     text = text.strip()
     if ":" in text:
         parts = text.split(":")
@@ -51,7 +51,7 @@ def parse_xi_list(text, xi_s, where="--xi"):
 
 def table_rows(xi_text, d, q, alpha, theta):
     """One dict per xi* with :data:`COLUMNS` + :data:`EXTRA`; warns once where values are NaN."""
-    from .unsteady import normal_solution, steady_point
+    from imm_ns.unsteady.solver import normal_solution, steady_point
     xi_s = steady_point(d, q, alpha, theta)
     xi = parse_xi_list(xi_text, xi_s)
     r = normal_solution(xi, d, q, alpha, theta)

@@ -20,13 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .records import atomic_write
+from imm_ns.figures.records import atomic_write
 
-FIT_FILE = Path(__file__).parent / "data" / "accuracy_fit.json"
+FIT_FILE = Path(__file__).resolve().parents[1] / "data" / "accuracy_fit.json"
 
 
 def _curve(params, max_samples, every):
-    from .dsmc.simulate import Simulation, estimate
+    from imm_ns.dsmc.simulate import Simulation, estimate
     sim = Simulation(params)
     rows = []
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -43,7 +43,7 @@ def _curve(params, max_samples, every):
 
 
 def dsmc_study(quick):
-    from .dsmc.simulate import SimParams
+    from imm_ns.dsmc.simulate import SimParams
     runs = []
     alphas = (0.5,) if quick else (0.2, 0.5, 0.8)
     for a in alphas:
@@ -71,8 +71,8 @@ def transport_study(quick):
     exact): error against wall time. eta*: the shear-flow runs to a relative target (dsmc/shear.py);
     kappa*, mu*: one heat-flux run of R replicas (dsmc/heatflux.py), its estimator applied to the first
     2, 4, 8, ... replicas, each with the wall time those replicas (and the steady run) took."""
-    from .dsmc import heatflux, shear
-    from .dsmc.simulate import SimParams
+    from imm_ns.dsmc import heatflux, shear
+    from imm_ns.dsmc.simulate import SimParams
     rows = []
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=10_000, seed=17)
     for rel in ((0.004,) if quick else (0.004, 0.002, 0.001)):
@@ -110,7 +110,7 @@ def numerics_study(quick=False):
     from scipy.integrate import solve_ivp
     from scipy.optimize import brentq
 
-    from . import ihs, imm
+    from imm_ns.models import ihs, imm
     mp.mp.dps = 50
     rows = []
     # 1. IHS threshold: closed form vs fixed-point iteration a <- (b7)(xi = zeta(a)), alpha grid of 201
@@ -164,15 +164,15 @@ def numerics_study(quick=False):
         rows.append(("pole of (5.12), d = 2", "brentq", xtol, abs(r - 1 / 3), (time.perf_counter() - t0) / 50))
     # 4. the unsteady normal solution against mpmath.odefun (20 digits; about a minute, so not in --quick)
     if not quick:
-        from .unsteady import accuracy_points
+        from imm_ns.unsteady.solver import accuracy_points
         rows += [("unsteady IMM (4.16), (5.4)-(5.10), 12 xi*", "Chebyshev collocation", tol, err, sec)
                  for tol, err, sec in accuracy_points()]
     return rows
 
 
 def parallel_study(quick):
-    from .dsmc.simulate import SimParams
-    from .dsmc.sweep import run_points, stopping_rule
+    from imm_ns.dsmc.simulate import SimParams
+    from imm_ns.dsmc.sweep import run_points, stopping_rule
     import tempfile
     n, samples = (5000, 150) if quick else (100_000, 400)
     pts = [SimParams("imm", 3, a, 0.62, 0.5, 0.5, n, seed=31) for a in (0.2, 0.4, 0.6, 0.8)]
@@ -202,7 +202,7 @@ def predict(model, particles, accuracy, fits=None):
     """(collisions, seconds, fit key) expected for a standard error ``accuracy`` from the study's fit
     SE = c/sqrt(collisions) of the nearest N, and never fewer than the minimum run (MIN_TAIL samples
     after a short relaxation, about N collisions each); None if no fit is known."""
-    from .dsmc.simulate import MIN_TAIL
+    from imm_ns.dsmc.simulate import MIN_TAIL
     fits = fits if fits is not None else (json.loads(FIT_FILE.read_text()) if FIT_FILE.is_file() else {})
     keys = [k for k in fits if k.startswith(model + ",")]
     if not keys:
@@ -289,7 +289,7 @@ def _plot_dsmc(out, runs):
 
     from matplotlib.ticker import NullFormatter
 
-    from .draw import RC
+    from imm_ns.figures.draw import RC
     alphas = sorted({a for m, _, _, a, _ in runs})
     with rc_context(RC):
         fig = Figure(figsize=(3.3 * len(alphas), 3.9), layout="constrained")
@@ -334,7 +334,7 @@ def _plot_numerics(out, num):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from .draw import RC
+    from imm_ns.figures.draw import RC
     with rc_context(RC):
         fig = Figure(figsize=(7.0, 3.6), layout="constrained")
         FigureCanvasAgg(fig)
@@ -388,9 +388,9 @@ def cost_table(runs, fits):
 def ihs_resolution(fits, cache=None):
     """Per alpha of Fig. 1: DSMC - (b7) for IHS and the time to resolve it at 2 sigma,
     t = max((2c/|D|)^2, minimum run) x s/collision."""
-    from .errors import InputError
-    from .evaluate import evaluate
-    from .scene import load_builtin
+    from imm_ns.errors import InputError
+    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.scene import load_builtin
     try:
         cols, _ = evaluate(load_builtin("fig1"), sim="cache", cache=cache)
     except InputError:

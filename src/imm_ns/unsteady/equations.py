@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import imm
+from imm_ns.models import imm
 
 NAMES = ("a2", "a2_theta", "eta", "kappa", "mu", "eD")
 
@@ -89,7 +89,7 @@ def steady_point(zeta, q, theta):
 
 
 def make_model(d, q, alpha, theta):
-    """A :class:`Model` from the paper's parameters (collisional rates from :mod:`imm_ns.imm`)."""
+    """A :class:`Model` from the paper's parameters (collisional rates from :mod:`imm_ns.models.imm`)."""
     f = lambda v: float(v)  # noqa: E731
     z = f(imm.cooling_rate(alpha, d))
     xi_s = steady_point(z, q, theta)
@@ -223,7 +223,7 @@ def exponents(m):
 
 
 def steady_values(m):
-    """Every coefficient at xi* = xi*_s: Eqs. (3.13), (4.19), (5.14)-(5.17) as implemented in :mod:`imm_ns.imm`."""
+    """Every coefficient at xi* = xi*_s: Eqs. (3.13), (4.19), (5.14)-(5.17) as implemented in :mod:`imm_ns.models.imm`."""
     a, d, q, xs = m.alpha, m.d, m.q, m.xi_s
     f = lambda v: float(v)  # noqa: E731
     return {"a2": m.a2_s, "a2_theta": f(imm.kurtosis_theta_derivative(a, d, q, xs)),

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import click
 
-from . import __version__
-from .errors import InputError, SweepInterrupted
+from imm_ns import __version__
+from imm_ns.errors import InputError, SweepInterrupted
 
 FORMATS = ("text", "csv", "json")
 
@@ -68,7 +68,7 @@ def main():
 
 
 def _scenes(names, config):
-    from .scene import builtin_names, load_builtin, load_scene
+    from imm_ns.figures.scene import builtin_names, load_builtin, load_scene
     scenes = [load_scene(Path(c)) for c in config]
     for name in names:
         scenes += [load_builtin(n) for n in (builtin_names() if name == "all" else [name])]
@@ -114,10 +114,10 @@ CACHE_HELP = "Writable DSMC cache folder [default: $IMM_NS_CACHE, else the per-u
 @click.option("--scheduler", default=None, help="Dask scheduler ADDRESS for DSMC sweeps (pip install imm-ns[dask]).")
 def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
     """Compute figure NAMES (fig1 ... fig6, or all): write OUT/NAME.csv, then draw OUT/NAME.png from it."""
-    from .dsmc.sweep import check_workers
-    from .evaluate import evaluate
-    from .records import format_csv, parse_csv, write_all
-    from .state import as_number
+    from imm_ns.dsmc.sweep import check_workers
+    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.records import format_csv, parse_csv, write_all
+    from imm_ns.models.state import as_number
     workers = None if workers is None else check_workers(as_number(workers, "--workers", integer=True,
                                                                    what="an integer >= 1"))
     scenes = _scenes(names, config)
@@ -133,7 +133,7 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
                                    workers=workers, scheduler=scheduler, report=_stderr_line))
         png = None
         if not no_png:
-            from .draw import png_bytes
+            from imm_ns.figures.draw import png_bytes
             png = png_bytes(scene, parse_csv(text)[0])        # drawn from the CSV's own numbers
         products.append((scene, text, png))
     files = [(out / f"{scene.output}.{ext}", data) for scene, text, png in products
@@ -151,7 +151,7 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
 @main.command("list")
 def list_figures():
     """List the figure configs shipped with imm-ns."""
-    from .scene import builtin_names, load_builtin
+    from imm_ns.figures.scene import builtin_names, load_builtin
     for name in builtin_names():
         click.echo(f"{name:8s} {load_builtin(name).description}")
 
@@ -164,8 +164,8 @@ def _given(name):
 
 def _check_ihs_q(model, q):
     """IHS has the hard-sphere exponent q = 1/2: another --q with --model ihs is an error."""
-    from .ihs import Q_HS
-    from .state import as_number
+    from imm_ns.models.ihs import Q_HS
+    from imm_ns.models.state import as_number
     if model == "ihs" and _given("q") and as_number(q, "--q") != Q_HS:
         raise InputError(f"--q: inelastic hard spheres have the exponent q = 1/2 fixed, got {q}; allowed: "
                          "omit --q (or 0.5) with --model ihs, or --model imm")
@@ -185,10 +185,10 @@ def _check_ihs_q(model, q):
 @click.pass_context
 def table(ctx, d, alpha, xi, beta, q, model, variant, fmt, theta):
     """Every coefficient of both models on an alpha grid (defaults: the parameters of Figs. 3-6)."""
-    from .state import check_params, parse_alpha_option
-    from .table import render_table, table_rows
-    from .errors import NoSteadyStateError
-    from .variants import ERRATA, parse_variant, variant_name
+    from imm_ns.models.state import check_params, parse_alpha_option
+    from imm_ns.figures.table import render_table, table_rows
+    from imm_ns.errors import NoSteadyStateError
+    from imm_ns.models.variants import ERRATA, parse_variant, variant_name
     if fmt not in FORMATS:
         raise InputError(f"--format: unknown format {fmt!r}; allowed: {', '.join(FORMATS)}")
     if theta is not None:
@@ -213,10 +213,10 @@ def table(ctx, d, alpha, xi, beta, q, model, variant, fmt, theta):
 
 
 def _table_theta(ctx, d, alpha, xi, q, model, variant, fmt, theta):
-    """``table --theta``: the unsteady normal solution (:mod:`imm_ns.unsteady_table`)."""
+    """``table --theta``: the unsteady normal solution (:mod:`imm_ns.figures.unsteady_table`)."""
     from click.core import ParameterSource
-    from .state import as_number
-    from .unsteady_table import render, table_rows
+    from imm_ns.models.state import as_number
+    from imm_ns.figures.unsteady_table import render, table_rows
     given = lambda name: ctx.get_parameter_source(name) != ParameterSource.DEFAULT  # noqa: E731
     if given("model") and model != "imm":
         raise InputError(f"--model: --theta (unsteady states) is solved for IMM only, got {model!r}; allowed: imm")
@@ -239,7 +239,7 @@ def _table_theta(ctx, d, alpha, xi, q, model, variant, fmt, theta):
 @click.option("--cache", "cache", default=None, help=CACHE_HELP)
 def check(golden, regenerate, rtol, cache):
     """Regenerate every figure's CSV and compare it with the golden files; exit 1 on a mismatch."""
-    from .golden import SHIPPED_GOLDEN, check_all, regenerate_all
+    from imm_ns.studies.golden import SHIPPED_GOLDEN, check_all, regenerate_all
     if regenerate and not golden:
         raise InputError("--regenerate: name the folder to write, --golden DIR (the repository's golden files "
                          "are src/imm_ns/data/golden)")
@@ -261,8 +261,8 @@ def check(golden, regenerate, rtol, cache):
 @main.command()
 def errata():
     """List the errata (printed forms kept as variants) and how much each changes each figure."""
-    from .impact import impact_markdown
-    from .variants import ERRATA
+    from imm_ns.studies.impact import impact_markdown
+    from imm_ns.models.variants import ERRATA
     for eid, (model, text) in ERRATA.items():
         click.echo(f"{eid} ({model.upper()}): {text}")
     click.echo("")
@@ -273,7 +273,7 @@ def errata():
 @click.option("--format", "fmt", default="text", show_default=True, help="text or markdown.")
 def claims(fmt):
     """Check each qualitative statement of the paper under the implemented formulas."""
-    from .claims import ledger, render
+    from imm_ns.studies.claims import ledger, render
     if fmt not in ("text", "markdown"):
         raise InputError(f"--format: unknown format {fmt!r}; allowed: text, markdown")
     click.echo(render(ledger(), fmt), nl=False)
@@ -315,9 +315,9 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
 
     import math
 
-    from .dsmc.simulate import MIN_TAIL, SimParams, check_sim_params
-    from .dsmc.sweep import graceful_interrupt, run_point, stopping_rule
-    from .state import as_number, check_model, check_params
+    from imm_ns.dsmc.simulate import MIN_TAIL, SimParams, check_sim_params
+    from imm_ns.dsmc.sweep import graceful_interrupt, run_point, stopping_rule
+    from imm_ns.models.state import as_number, check_model, check_params
     if fmt not in ("text", "json"):
         raise InputError(f"--format: unknown format {fmt!r}; allowed: text, json")
     check_model(model, "--model")
@@ -351,9 +351,9 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
         if nr is not None and not 16 <= nr <= 4096:
             raise InputError(f"--replicas: expected an integer in [16, 4096], got {nr}")
         return _simulate_heat(params, quantity, acc, nr, fmt, cache, resim)
-    from .dsmc import cache as _cache
+    from imm_ns.dsmc import cache as _cache
     if acc is None and quantity == "a2":       # a sample-count run: refuse what cannot finish in a day
-        from .accuracy import seconds_per_collision
+        from imm_ns.studies.accuracy import seconds_per_collision
         spc = seconds_per_collision(model, params.particles)
         if spc and scheme == "split":      # every step moves all N particles: about 1/dt steps per sample
             spc *= 1 + 1 / params.dt
@@ -368,7 +368,7 @@ def simulate(model, d, alpha, xi, beta, q, accuracy, samples, particles, seed, s
     cached = hit is not None
     predicted = None
     if acc is not None and not cached:
-        from .accuracy import predict
+        from imm_ns.studies.accuracy import predict
         predicted = predict(model, params.particles, acc) if scheme == "exact" else None
         if predicted is None:
             click.echo(f"(no time forecast: the accuracy study has no fit for {model.upper()} with the {scheme} "
@@ -434,7 +434,7 @@ def _simulate_eta(params, acc, ns, fmt, cache=None, resim=False):
     """``simulate --quantity eta``: eta*_s +- 1 sigma from the uniform-shear-flow DSMC (dsmc/shear.py)."""
     import json as _json
 
-    from .dsmc import shear
+    from imm_ns.dsmc import shear
     if params.scheme != "exact" or params.xi == "threshold" or params.beta == 0:
         raise InputError("--quantity eta: needs the exact scheme and a drag (beta > 0, a number for --xi); "
                          "allowed: --scheme exact with beta > 0")
@@ -473,7 +473,7 @@ def _simulate_heat(params, quantity, acc, replicas, fmt, cache=None, resim=False
     import json as _json
     import math
 
-    from .dsmc import heatflux
+    from imm_ns.dsmc import heatflux
     if params.scheme != "exact" or params.xi == "threshold" or params.beta == 0:
         raise InputError(f"--quantity {quantity}: needs the exact scheme and a drag (beta > 0, a number for --xi); "
                          "allowed: --scheme exact with beta > 0")
@@ -526,7 +526,7 @@ def _simulate_heat(params, quantity, acc, replicas, fmt, cache=None, resim=False
 @click.option("--replot", is_flag=True, help="Only redraw the PNGs from the CSVs already in --out (no measurement).")
 def accuracy(quick, out, replot):
     """Measure error against cost for every numerical method: accuracy_*.png/.csv and a table."""
-    from . import accuracy as study
+    from imm_ns.studies import accuracy as study
     out = out or ("accuracy-quick" if quick else "figures")
     if replot:
         try:

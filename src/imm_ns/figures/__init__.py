@@ -1,0 +1,1 @@
+"""Figures and tables: config (YAML) -> scene -> columns (models, DSMC) -> CSV -> PNG."""
