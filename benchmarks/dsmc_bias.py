@@ -10,7 +10,7 @@ import sys
 import numpy as np
 
 from imm_ns.dsmc.simulate import SimParams, Simulation
-from imm_ns.figures.records import atomic_write
+from imm_ns.files import atomic_write
 
 
 def main():

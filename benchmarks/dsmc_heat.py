@@ -1,7 +1,7 @@
 """DSMC heat-flux coefficients (docs/dsmc_heatflux.md): validation and cost.
 
     python benchmarks/dsmc_heat.py --validate [--cache DIR] [--workers 2]
-        the 14 IMM validation points (heatflux.validation_points) against (5.15), (5.16), cached (shipped
+        the 14 IMM validation points (dsmc/measurements/heat.py: validation_points) against (5.15), (5.16), cached (shipped
         results: --cache src/imm_ns/data/dsmc regenerates them), with the z rule of the a2 validation;
     python benchmarks/dsmc_heat.py
         time to kappa* +- 2 % (1 sigma) at IMM d = 3, alpha = 0.5, xi*_s = 1, and collisions per second of
@@ -11,32 +11,34 @@ import argparse
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 
-def _one(args):
-    p, folder, resim = args
-    from imm_ns.dsmc.heatflux import cached_heat
-    return cached_heat(p, folder=folder, resim=resim)
+def _row(o):
+    v = o.entry["values"]
+    return {q: (v[q]["value"], v[q]["error"], v[q]["theory"], (v[q]["value"] - v[q]["theory"]) / v[q]["error"])
+            for q in ("kappa", "mu", "eD")}
 
 
 def validate(folder, workers, resim=False):
-    from imm_ns.dsmc.heatflux import validation_points, z_rule
+    """The 14 validation points as one sweep of the run driver (resumable, Ctrl-C safe, stored)."""
+    from imm_ns.dsmc.estimate import z_rule
+    from imm_ns.dsmc.measurements import Heat
+    from imm_ns.dsmc.measurements.heat import validation_points
+    from imm_ns.dsmc.sweep import run_points
     pts = validation_points()
-    with ProcessPoolExecutor(workers) as ex:
-        rows = list(ex.map(_one, [(p, folder, resim) for p in pts]))
+    outs = run_points([Heat(p) for p in pts], folder, resim, workers, report=lambda line: print(line, file=sys.stderr))
     print(f"{'d':>2} {'alpha':>5} {'xi':>5} {'q':>4} | {'kappa*':>8} {'err':>7} {'(5.15)':>8} {'z':>6} | "
-          f"{'mu*':>8} {'err':>7} {'(5.16)':>8} {'z':>6} | {'wall s':>6}")
+          f"{'mu*':>8} {'err':>7} {'(5.16)':>8} {'z':>6} | e_D* | {'wall s':>6}")
     zs = []
-    for p, r in zip(pts, rows):
-        zk, zm = r["z_kappa"], r["z_mu"]
-        zs += [zk, zm, r["z_eD"]]
-        print(f"{p.d:>2} {p.alpha:>5.2f} {p.xi:>5.2f} {p.q:>4.1f} | {r['kappa']:8.4f} {r['kappa_err']:7.4f} "
-              f"{r['kappa_theory']:8.4f} {zk:+6.2f} | {r['mu']:8.5f} {r['mu_err']:7.5f} {r['mu_theory']:8.5f} "
-              f"{zm:+6.2f} | eD {r['eD']:8.5f} +- {r['eD_err']:.5f} (5.17) {r['eD_theory']:8.5f} {r['z_eD']:+6.2f} | "
-              f"{r['wall_s']:6.1f}")
+    for p, o in zip(pts, outs):
+        r = _row(o)
+        zs += [r[q][3] for q in ("kappa", "mu", "eD")]
+        (k, ke, kt, zk), (m, me, mt, zm), (e, ee, et, ze) = r["kappa"], r["mu"], r["eD"]
+        print(f"{p.d:>2} {p.alpha:>5.2f} {p.xi:>5.2f} {p.q:>4.1f} | {k:8.4f} {ke:7.4f} {kt:8.4f} {zk:+6.2f} | "
+              f"{m:8.5f} {me:7.5f} {mt:8.5f} {zm:+6.2f} | eD {e:8.5f} +- {ee:.5f} (5.17) {et:8.5f} {ze:+6.2f} | "
+              f"{o.entry['wall_s']:6.1f}")
     zs = np.array(zs)
     print(f"{len(pts)} points, {len(zs)} coefficients: max |z| = {np.max(np.abs(zs)):.2f}, mean z^2 = "
           f"{np.mean(zs**2):.2f}, sum z^2 = {np.sum(zs**2):.1f}; rule (every |z| < 3, mean z^2 < 2.2): "
@@ -45,50 +47,60 @@ def validate(folder, workers, resim=False):
 
 
 def ihs_report(folder):
-    """IHS: DSMC kappa*, mu* at the points of Figs. 4-5 (from the cache or the shipped results) against
-    Appendix B, derived and printed variants (docs/errata.md)."""
-    from imm_ns.dsmc.heatflux import cached_heat
-    from imm_ns.dsmc.simulate import SimParams
+    """IHS: DSMC kappa*, mu*, e_D* at the points of Figs. 4-6 (stored results only) against Appendix B,
+    derived and printed variants (docs/errata.md)."""
+    from imm_ns.dsmc.store import Store
+    from imm_ns.figures import simulated
+    from imm_ns.figures.scene import load_builtin
     from imm_ns.models.transport import coefficients
+    store = Store(folder)
     print("| d | alpha | kappa* DSMC | (b2) derived | z | (b2) printed | z | mu* DSMC | (b3) derived | z | (b3) printed | z "
           "| e_D* DSMC | (b11) derived | z | (b11) printed | z |")
     print("|---" * 17 + "|")
-    for d in (2, 3):
-        for i, a in enumerate((0.2, 0.4, 0.6, 0.8)):
-            p = SimParams("ihs", d, a, 1.0, 0.5, 0.5, particles=100_000, seed=22 + i)
-            r = cached_heat(p, folder=folder, only_cached=True)
-            if r is None:
-                print(f"| {d} | {a} | (not cached) |")
-                continue
-            row = [f"{d}", f"{a:g}"]
-            for q in ("kappa", "mu", "eD"):
-                der = float(coefficients("ihs", [a], d=d, xi=1.0)[q][0])
-                pri = float(coefficients("ihs", [a], d=d, xi=1.0, variant="printed")[q][0])
-                v, e = r[q], r[q + "_err"]
-                row += [f"{v:.4f} +- {e:.4f}", f"{der:.4f}", f"{(v - der) / e:+.2f}", f"{pri:.4f}", f"{(v - pri) / e:+.2f}"]
-            print("| " + " | ".join(row) + " |")
+    for m in simulated.points(load_builtin("fig4")):
+        p = m.params
+        if p.model != "ihs":
+            continue
+        o = store.load(m)
+        if o is None:
+            print(f"| {p.d} | {p.alpha:g} | (not stored) |")
+            continue
+        row = [f"{p.d}", f"{p.alpha:g}"]
+        for q in ("kappa", "mu", "eD"):
+            der = float(coefficients("ihs", [p.alpha], d=p.d, xi=1.0)[q][0])
+            pri = float(coefficients("ihs", [p.alpha], d=p.d, xi=1.0, variant="printed")[q][0])
+            v, e = o.entry["values"][q]["value"], o.entry["values"][q]["error"]
+            row += [f"{v:.4f} +- {e:.4f}", f"{der:.4f}", f"{(v - der) / e:+.2f}", f"{pri:.4f}", f"{(v - pri) / e:+.2f}"]
+        print("| " + " | ".join(row) + " |")
 
 
-def benchmark():
-    from imm_ns.dsmc import heatflux as hf
-    from imm_ns.dsmc.simulate import SimParams, Simulation
+def benchmark(R=12):
+    """Collisions per second of the heat-flux runs against the a2 loop, measured in the same run, and the
+    time to kappa* +- 2 % extrapolated from R replicas."""
+    from imm_ns.dsmc.measurements import A2, Heat
+    from imm_ns.dsmc.params import SimParams
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=100_000, seed=5)
-    sim = Simulation(SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=100_000, seed=5))
+    sim = A2(p)
+    sim.start()
+    sim.warmup()
     t0 = time.perf_counter()
-    c0 = sim.collisions
     while time.perf_counter() - t0 < 3:
-        sim._chunk()
-    base = (sim.collisions - c0) / (time.perf_counter() - t0)
-    R = 12
-    r = hf.measure_heat(p, replicas=R, seed=5)
-    rel = r["kappa_err"] / r["kappa"]
+        sim.step()
+    base = sim.collisions / (time.perf_counter() - t0)
+    h = Heat(p, {"replicas": 16})
+    h.start()
+    h.warmup()
+    for _ in range(R):
+        h.step()
+    (k, _, _), err, _ = h.estimate()
+    wall = sum(h.walls)
+    rel = err[0] / k
     need = R * (rel / 0.02) ** 2
-    t2 = r["wall_s"] * max(need, 1) / R
-    rate = r["collisions"] / r["wall_s"]
+    rate = h.collisions / wall
     print(f"a2 kernel: {base:.3e} collisions/s; heat-flux runs (captures, relaxation pairs, measurements every "
           f"0.05/nu): {rate:.3e} collisions/s = {rate / base:.2f} x the a2 kernel")
-    print(f"kappa* = {r['kappa']:.4f} +- {r['kappa_err']:.4f} ({100 * rel:.2f} %) with {R} replicas of N = 1e5 in "
-          f"{r['wall_s']:.1f} s; +-2 % needs {need:.1f} replicas: {t2:.1f} s (target <= 60 s)")
+    print(f"kappa* = {k:.4f} +- {err[0]:.4f} ({100 * rel:.2f} %) with {R} replicas of N = 1e5 in {wall:.1f} s; "
+          f"+-2 % needs {need:.1f} replicas: {wall * max(need, 1) / R:.1f} s (target <= 60 s)")
 
 
 if __name__ == "__main__":

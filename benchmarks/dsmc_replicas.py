@@ -15,7 +15,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from imm_ns.dsmc.simulate import SimParams, Simulation
-from imm_ns.figures.records import atomic_write
+from imm_ns.files import atomic_write
 
 N = 10_000
 

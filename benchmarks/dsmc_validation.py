@@ -8,7 +8,7 @@ import sys
 
 from imm_ns.dsmc.simulate import SimParams
 from imm_ns.dsmc.sweep import run_points, stopping_rule
-from imm_ns.figures.records import atomic_write
+from imm_ns.files import atomic_write
 
 
 def main():

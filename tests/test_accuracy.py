@@ -60,8 +60,8 @@ def test_simulate_prints_expected_time(tmp_path):
     r = CliRunner().invoke(main, ["simulate", "--model", "imm", "--d", "3", "--alpha", "0.5", "--particles", "5000",
                                   "--accuracy", "5e-4", "--cache", str(tmp_path), "--format", "json"])
     assert r.exit_code == 0, r.output
-    assert "expected: ~" in r.stderr and "predicted/actual time" in r.stderr
+    assert "expected: ~" in r.stderr and "this run:" in r.stderr and "forecast/actual" in r.stderr
     out = json.loads(r.stdout)
-    assert out["a2_err"] <= 5e-4
-    for key in ("a2", "a2_err", "a2_theory", "xi_reached", "collisions", "wall_s"):
+    assert out["error"] <= 5e-4
+    for key in ("value", "error", "theory", "xi_reached", "collisions", "wall_s"):
         assert key in out

@@ -23,8 +23,10 @@ def test_ledger_covers_the_statements():
     assert by_id["C10"].holds and by_id["C11"].holds and by_id["C5"].holds and by_id["C13"].holds
     # the IMM transport coefficients measured by DSMC (14 heat-flux validation points, Fig. 3's eta)
     assert by_id["C15"].holds and "worst z" in by_id["C15"].evidence and "values;" in by_id["C15"].evidence
-    # IHS DSMC vs (b7) judged by the error bars: resolved at alpha = 0.1, 0.2 (4-7 sigma), the worst z shown
-    assert not by_id["C14"].holds and "worst z = +6.79 at alpha = 0.2" in by_id["C14"].evidence
+    # IHS DSMC vs (b7) judged by the error bars: resolved above (b7) at strong dissipation (more than 3 sigma at
+    # alpha <= 0.2 in every regeneration of Fig. 1 so far: +6.8 with the old seeds, +4.3 with independent streams)
+    m = re.search(r"worst z = \+(\d+\.\d\d) at alpha = (0\.\d)", by_id["C14"].evidence)
+    assert not by_id["C14"].holds and m and float(m.group(1)) > 3 and float(m.group(2)) <= 0.2, by_id["C14"].evidence
     # findings documented in docs/errata.md / docs/claims.md
     assert not by_id["C12"].holds          # printed (3.13) closed form (errata E1)
     assert not by_id["C6"].holds           # IHS kappa ratio is monotonic under Appendix B
@@ -48,8 +50,8 @@ def test_claims_command():
 def test_missing_evidence_is_not_a_failure(monkeypatch):
     """Without Fig. 1's DSMC results (neither shipped nor cached) C13/C14 say 'not checked' and are
     left out of the count instead of counting as claims that do not hold."""
-    import imm_ns.dsmc.cache as cache
-    monkeypatch.setattr(cache, "SHIPPED", Path("/nonexistent-imm-ns"))
+    import imm_ns.dsmc.store as store
+    monkeypatch.setattr(store, "SHIPPED", Path("/nonexistent-imm-ns"))
     claims = ledger()
     by_id = {c.id: c for c in claims}
     assert by_id["C13"].holds is None and by_id["C14"].holds is None

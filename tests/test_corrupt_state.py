@@ -1,6 +1,7 @@
-"""Corrupt or concurrent DSMC state (issue 10, items 6-7): a damaged or wrong cache entry or
-checkpoint is never used — it is reported once, moved aside and recomputed — and two identical runs
-at once neither collide nor compute twice."""
+"""Corrupt or concurrent DSMC state, for every measurement kind (issue 10, items 6-7; issue 16): a damaged,
+edited or wrong result or checkpoint is never used — it is reported once, moved aside and recomputed — a
+result that is not usable is never stored, and two identical runs at once neither collide nor compute twice.
+One store and one validation serve every kind, so every case runs for a2, eta, heat and transient."""
 from __future__ import annotations
 
 import json
@@ -12,36 +13,56 @@ import warnings
 import numpy as np
 import pytest
 
-from imm_ns.dsmc import cache
-from imm_ns.dsmc.simulate import SimParams, Simulation
-from imm_ns.dsmc.sweep import run_point, stopping_rule
+from imm_ns.dsmc import driver
+from imm_ns.dsmc.measurements import A2, Eta, Heat, Transient
+from imm_ns.dsmc.params import SimParams
+from imm_ns.dsmc.store import MAX_ENTRY_BYTES, Store, _digest, checksum
+from imm_ns.errors import RunFailed
 
 P = SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=21)
-RULE = stopping_rule(samples=1100)
+MAKE = {"a2": lambda: A2(P, {"samples": 1100}), "eta": lambda: Eta(P, {"samples": 1100}),
+        "heat": lambda: Heat(P, {"replicas": 16}), "transient": lambda: Transient(P, 0.05, {"replicas": 3}, t_end=2.0)}
+KINDS = list(MAKE)
 
 
 @pytest.fixture(scope="module")
 def good(tmp_path_factory):
-    """A valid stored result of P (its file's text) and the result itself."""
-    folder = tmp_path_factory.mktemp("good")
-    res = run_point(P, RULE, folder)
-    path, _ = cache.paths(P, RULE, folder)
-    return path.read_text(), res
+    """A valid stored result of each kind: {kind: (its file's text, its values)}."""
+    out = {}
+    for kind, make in MAKE.items():
+        folder = tmp_path_factory.mktemp(kind)
+        o = driver.run(make(), folder)
+        out[kind] = (Store(folder).path(make()).read_text(), o.entry["values"])
+    return out
 
 
-def _edited(text, **changes):
+def _edited(text, resign=False, **changes):
+    """The entry with ``changes`` (dotted keys reach into values: values.a2.error), re-signed if asked (a
+    valid checksum: only the schema and range checks can catch it)."""
     e = json.loads(text)
-    e.update(changes)
+    for key, v in changes.items():
+        *path, last = key.split(".")
+        d = e
+        for k in path:
+            d = d[k] if k != "*" else next(iter(d.values()))
+        if v is DELETE:
+            d.pop(last)
+        else:
+            d[last] = v
+    if resign:
+        e["checksum"] = checksum(e)
     return json.dumps(e)
 
 
-def _other_point_entry(text):
-    """A valid entry of another point (its own checksum right), filed under P's key."""
+DELETE = object()
+BIG = 10**400
+
+
+def _other_point(text):
     e = json.loads(text)
-    e.pop("checksum")
-    stopping = e.pop("stopping")
-    e["params"] = {**e["params"], "alpha": 0.7}
-    return json.dumps(cache.entry(e, stopping))
+    e["identity"]["params"]["alpha"] = 0.7
+    e["checksum"] = checksum(e)
+    return json.dumps(e)
 
 
 CORRUPT = {
@@ -50,26 +71,49 @@ CORRUPT = {
     "random bytes": lambda t: os.urandom(300).decode("latin-1"),
     "a list": lambda t: "[]",
     "an empty object": lambda t: "{}",
-    "a2 not a number": lambda t: _edited(t, a2="abc"),
-    "a2 edited": lambda t: _edited(t, a2=123.456),
-    "another point's entry": _other_point_entry,
+    "a value edited": lambda t: _edited(t, **{"values.*.value": 123.456}),
+    "another point's entry (re-signed)": _other_point,
+    "a string value (re-signed)": lambda t: _edited(t, True, **{"values.*.value": "abc"}),
+    "a NaN value (re-signed)": lambda t: _edited(t, True, **{"values.*.value": float("nan")}),
+    "a zero error (re-signed)": lambda t: _edited(t, True, **{"values.*.error": 0.0}),
+    "a negative error (re-signed)": lambda t: _edited(t, True, **{"values.*.error": -1e-3}),
+    "the values missing (re-signed)": lambda t: _edited(t, True, values=DELETE),
+    "collisions of 400 digits (re-signed)": lambda t: _edited(t, True, collisions=BIG),
+    "a 1e400 wall time (re-signed)": lambda t: _edited(t, True, wall_s=BIG),
 }
 
 
 @pytest.mark.parametrize("how", list(CORRUPT))
-def test_corrupt_cache_entry_is_moved_aside_and_recomputed(tmp_path, good, how):
-    text, res = good
-    path, _ = cache.paths(P, RULE, tmp_path)
+@pytest.mark.parametrize("kind", KINDS)
+def test_corrupt_entry_is_moved_aside_and_recomputed(tmp_path, good, kind, how):
+    text, values = good[kind]
+    m = MAKE[kind]()
+    path = Store(tmp_path).path(m)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(CORRUPT[how](text).encode("latin-1", errors="replace"))
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
-        assert cache.load(P, RULE, tmp_path) is None
+        assert Store(tmp_path).load(m) is None
     msgs = [str(x.message) for x in w]
-    assert len(msgs) == 1 and "untrustworthy DSMC cache entry" in msgs[0] and "moved aside" in msgs[0], msgs
+    assert len(msgs) == 1 and "untrustworthy DSMC result" in msgs[0] and "moved aside" in msgs[0], msgs
     assert not path.exists() and len(list(tmp_path.glob(path.name + ".corrupt-*"))) == 1
-    again = run_point(P, RULE, tmp_path)                   # recomputed, bit for bit the same run
-    assert again["a2"] == res["a2"] and cache.load(P, RULE, tmp_path)["a2"] == res["a2"]
+    again = driver.run(MAKE[kind](), tmp_path)                   # recomputed, bit for bit the same run
+    assert not again.cached and again.entry["values"] == values
+    assert Store(tmp_path).load(m).entry["values"] == values
+
+
+def test_a_huge_entry_is_refused_without_reading_it(tmp_path, good):
+    """The size cap holds for every kind: a 5 GB (sparse) file is not read into memory."""
+    for kind in KINDS:
+        m = MAKE[kind]()
+        path = Store(tmp_path).path(m)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "wb") as fh:
+            fh.truncate(5 * 2**30)
+        with warnings.catch_warnings(record=True) as w:
+            warnings.simplefilter("always")
+            assert Store(tmp_path).load(m) is None
+        assert f"larger than {MAX_ENTRY_BYTES} bytes" in str(w[0].message)
 
 
 def test_simulate_command_survives_a_corrupt_entry(tmp_path, good):
@@ -78,34 +122,53 @@ def test_simulate_command_survives_a_corrupt_entry(tmp_path, good):
     from imm_ns.cli import main
     args = ["simulate", "--d", "2", "--xi", "1", "--particles", "1000", "--seed", "21", "--samples", "1100",
             "--cache", str(tmp_path), "--format", "json"]
-    path, _ = cache.paths(P, RULE, tmp_path)
+    m = MAKE["a2"]()
+    path = Store(tmp_path).path(m)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(_edited(good[0], a2=123.456))
+    path.write_text(_edited(good["a2"][0], **{"values.a2.value": 123.456}))
     r = CliRunner().invoke(main, args)
     assert r.exit_code == 0, r.output
-    assert json.loads(r.stdout)["a2"] == good[1]["a2"]
+    assert json.loads(r.stdout)["value"] == good["a2"][1]["a2"]["value"]
     assert sum("imm-ns: warning:" in ln for ln in r.stderr.splitlines()) == 1, r.stderr
 
 
+def test_an_unusable_result_is_never_stored(tmp_path, monkeypatch):
+    """A run whose estimate is not finite ends in RunFailed with its reason, and nothing is stored."""
+    m = MAKE["eta"]()
+    real = Eta.result
+
+    def nan_result(self):
+        r = real(self)
+        r["values"]["eta"]["value"] = float("nan")
+        return r
+    monkeypatch.setattr(Eta, "result", nan_result)
+    with pytest.raises(RunFailed, match="eta is not a finite number"):
+        driver.run(m, tmp_path)
+    assert not list(tmp_path.glob("*.json")) and not list(tmp_path.glob("*.ckpt.npz"))
+
+
 # --- checkpoints -----------------------------------------------------------------------------------
-def _checkpoint(tmp_path):
-    ck = tmp_path / "c.ckpt.npz"
-    assert Simulation(P, checkpoint=ck).run(max_samples=1100, stop_after_chunks=200) is None
-    return ck
+STOP_AT = {"a2": 200, "eta": 200, "heat": 2, "transient": 1}
+
+
+def _checkpoint(tmp_path, kind):
+    m = MAKE[kind]()
+    assert driver.run(m, tmp_path, stop_after_steps=STOP_AT[kind]) is None
+    return Store(tmp_path).path(m, ".ckpt.npz")
+
+
+def _arrays(ck):
+    with np.load(ck) as z:
+        return {k: z[k] for k in z.files if k != "digest"}
 
 
 def _rewrite(ck, fix_digest, **changes):
-    with np.load(ck) as z:
-        arrays = {k: z[k] for k in z.files if k != "digest"}
-    arrays.update(changes)
-    digest = Simulation._digest(arrays) if fix_digest else "0" * 64
+    arrays = _arrays(ck)
+    for k, f in changes.items():
+        arrays[k] = f(arrays[k])
+    digest = _digest(arrays) if fix_digest else "0" * 64
     with open(ck, "wb") as fh:
         np.savez(fh, digest=np.array(digest), **arrays)
-
-
-def _get(ck, name):
-    with np.load(ck) as z:
-        return z[name]
 
 
 def _flip_byte(ck):
@@ -114,67 +177,94 @@ def _flip_byte(ck):
     ck.write_bytes(bytes(b))
 
 
+def _first_float(ck):
+    """The name of the first float array of the checkpoint (the particle state or the replica series)."""
+    arrays = _arrays(ck)
+    return next(k for k in sorted(arrays) if arrays[k].dtype == np.float64 and arrays[k].size > 10)
+
+
+def _more_done(ck):
+    """One more finished replica than the rule allows (the digest made consistent)."""
+    arrays = _arrays(ck)
+    R = len(arrays["coll"])
+    extra = 20 - R
+    for k in arrays:
+        if k in ("PA", "PB", "PD", "T", "a2"):
+            arrays[k] = np.concatenate([arrays[k]] + [arrays[k][:1]] * extra)
+        elif k in ("coll", "walls", "Tb"):
+            arrays[k] = np.concatenate([arrays[k]] + [arrays[k][:1]] * extra)
+    with open(ck, "wb") as fh:
+        np.savez(fh, digest=np.array(_digest(arrays)), **arrays)
+
+
 CKPT = {
     "empty": lambda ck: ck.write_bytes(b""),
     "truncated": lambda ck: ck.write_bytes(ck.read_bytes()[:200]),
     "bit flipped": _flip_byte,
-    "scaled velocities": lambda ck: _rewrite(ck, False, s=_get(ck, "s") * 1.01),
-    "wrong shape (digest consistent)": lambda ck: _rewrite(ck, True, s=_get(ck, "s")[:-1]),
-    "wrong dtype (digest consistent)": lambda ck: _rewrite(ck, True, st=_get(ck, "st").astype(np.int64)),
-    "NaN samples (digest consistent)": lambda ck: _rewrite(ck, True, a2s=_get(ck, "a2s") * np.nan),
-    "bad generator state (digest consistent)": lambda ck: _rewrite(ck, True, rng=np.array('{"bit_generator": 1}')),
-    "p_acc zero (digest consistent; review)": lambda ck: _rewrite(ck, True, scalars=_get(ck, "scalars") * [1, 1, 1, 0, 1, 1, 1, 1]),
-    "string samples (digest consistent; review)": lambda ck: _rewrite(ck, True, a2s=_get(ck, "a2s").astype(str),
-                                                                      Ts=_get(ck, "Ts").astype(str)),
+    "an array scaled by 1.2 (digest not fixed)": lambda ck: _rewrite(ck, False, **{_first_float(ck): lambda a: a * 1.2}),
+    "NaN in the state (digest consistent)": lambda ck: _rewrite(ck, True, **{_first_float(ck): lambda a: a * np.nan}),
+    "wrong shape (digest consistent)": lambda ck: _rewrite(ck, True, **{_first_float(ck): lambda a: a[:-1]}),
+    "strings (digest consistent)": lambda ck: _rewrite(ck, True, **{_first_float(ck): lambda a: a.astype(str)}),
+    "another point's key (digest consistent)": lambda ck: _rewrite(ck, True, meta=lambda a: np.array(
+        str(a).replace('"key": "', '"key": "x'))),
 }
 
 
 @pytest.mark.parametrize("how", list(CKPT))
-def test_corrupt_checkpoint_restarts_afresh(tmp_path, good, how):
-    ck = _checkpoint(tmp_path)
+@pytest.mark.parametrize("kind", KINDS)
+def test_corrupt_checkpoint_restarts_afresh(tmp_path, good, kind, how):
+    ck = _checkpoint(tmp_path, kind)
     CKPT[how](ck)
     with warnings.catch_warnings(record=True) as w:
         warnings.simplefilter("always")
-        sim = Simulation(P, checkpoint=ck)
+        o = driver.run(MAKE[kind](), tmp_path)
     msgs = [str(x.message) for x in w]
     assert len(msgs) == 1 and "untrustworthy checkpoint" in msgs[0] and "starting afresh" in msgs[0], msgs
-    assert sim.resumed_from is None and not ck.exists()
-    assert sim.run(max_samples=1100)["a2"] == good[1]["a2"]          # the same as a run never interrupted
+    assert not o.resumed_from and not ck.exists()
+    assert o.entry["values"] == good[kind][1]                  # the same as a run never interrupted
 
 
-def test_valid_checkpoint_still_resumes(tmp_path, good):
-    ck = _checkpoint(tmp_path)
+@pytest.mark.parametrize("kind", ["heat", "transient"])
+def test_a_checkpoint_with_more_replicas_than_the_rule_is_refused(tmp_path, good, kind):
+    """'resumed ... 20 of 16 replicas done' was accepted (review): counts are checked against the rule."""
+    ck = _checkpoint(tmp_path, kind)
+    _more_done(ck)
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        o = driver.run(MAKE[kind](), tmp_path)
+    assert len(w) == 1 and "untrustworthy checkpoint" in str(w[0].message)
+    assert o.entry["values"] == good[kind][1]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_valid_checkpoint_resumes_and_resim_ignores_it(tmp_path, good, kind):
+    _checkpoint(tmp_path, kind)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        sim = Simulation(P, checkpoint=ck)
-    assert sim.resumed_from["samples"] == 200
-    assert sim.run(max_samples=1100)["a2"] == good[1]["a2"]
+        o = driver.run(MAKE[kind](), tmp_path)
+    assert o.resumed_from and o.entry["values"] == good[kind][1]
+    _checkpoint(tmp_path / "again", kind)
+    o = driver.run(MAKE[kind](), tmp_path / "again", resim=True)          # --resim: never from a checkpoint
+    assert not o.resumed_from and o.entry["values"] == good[kind][1]
 
 
 # --- two identical runs at once -----------------------------------------------------------------------
-def test_concurrent_identical_runs(tmp_path):
-    args = [sys.executable, "-m", "imm_ns.cli", "simulate", "--particles", "20000", "--samples", "1500",
-            "--seed", "77", "--cache", str(tmp_path), "--format", "json"]
+@pytest.mark.parametrize("quantity", ["a2", "eta", "kappa"])
+def test_concurrent_identical_runs(tmp_path, quantity):
+    n = {"a2": "20000", "eta": "5000", "kappa": "2000"}[quantity]
+    rule = ["--replicas", "16"] if quantity == "kappa" else ["--samples", "1500"]
+    args = [sys.executable, "-m", "imm_ns.cli", "simulate", "--quantity", quantity, "--xi", "1", "--particles", n,
+            *rule, "--seed", "77", "--cache", str(tmp_path), "--format", "json"]
     env = {**os.environ, "IMM_NS_CHECKPOINT_EVERY": "3"}
     procs = [subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
              for _ in range(2)]
     outs = [p.communicate(timeout=300) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs
     results = [json.loads(o) for o, _ in outs]
-    assert results[0]["a2"] == results[1]["a2"]
-    assert sorted(r["cached"] for r in results) in ([False, True], [False, False])
+    assert results[0]["value"] == results[1]["value"]
+    assert sorted(r["cached"] for r in results) == [False, True]
     err = "".join(e for _, e in outs)
     assert "cannot write" not in err and "Traceback" not in err
     assert "holds its lock; waiting" in err               # the second waited for the first, then reused it
     assert len(list(tmp_path.glob("*.json"))) == 1 and not list(tmp_path.glob("*.tmp"))
-
-
-@pytest.mark.parametrize("text", ["[]", "{", '{"checksum": "x"}'])
-def test_corrupt_transient_and_shear_entries_are_ignored(tmp_path, text):
-    """Review finding: a non-object transient entry crashed plot fig7. Now: one warning, not used."""
-    from imm_ns.dsmc.cache import read_checked
-    (tmp_path / "transient-x.json").write_text(text)
-    with warnings.catch_warnings(record=True) as w:
-        warnings.simplefilter("always")
-        assert read_checked("transient-x.json", {"d": 3}, tmp_path) is None
-    assert len(w) == 1 and "untrustworthy" in str(w[0].message)
+    assert not list(tmp_path.glob("*.lock")), "lock files left behind"

@@ -9,10 +9,17 @@ import time
 import numpy as np
 import pytest
 
+from helpers import a2_run, flat, measure
+from imm_ns.dsmc import driver, kernel
+from imm_ns.dsmc.estimate import MIN_TAIL, estimate
+from imm_ns.dsmc.measurements import A2
+from imm_ns.dsmc.params import SimParams, thermostat
+from imm_ns.dsmc.sweep import run_points
 from imm_ns.models import ihs, imm
-from imm_ns.dsmc import kernel
-from imm_ns.dsmc.simulate import SimParams, Simulation, estimate, thermostat
-from imm_ns.dsmc.sweep import run_point, run_points, stopping_rule
+
+
+def run_point(p, samples, folder, **kw):
+    return flat(driver.run(A2(p, {"samples": samples}), folder, **kw).entry)
 
 IMM_POINTS = [(a, d, xi) for a in (0.2, 0.5, 0.8) for d in (2, 3) for xi in (0.62, 1.0)]
 
@@ -21,8 +28,7 @@ IMM_POINTS = [(a, d, xi) for a in (0.2, 0.5, 0.8) for d in (2, 3) for xi in (0.6
 def imm_runs():
     out = []
     for k, (a, d, xi) in enumerate(IMM_POINTS):
-        sim = Simulation(SimParams("imm", d, a, xi, 0.5, 0.5, particles=10_000, seed=100 + k))
-        out.append(sim.run(max_samples=1100))
+        out.append(a2_run(SimParams("imm", d, a, xi, 0.5, 0.5, particles=10_000, seed=100 + k)))
     return out
 
 
@@ -43,7 +49,7 @@ def test_imm_agrees_with_eq_3_13(imm_runs):
 
 def test_ihs_against_b7():
     """No exact result for IHS: the difference from the first-Sonine (b7) is reported, and is small."""
-    r = Simulation(SimParams("ihs", 3, 0.5, 0.62, 0.5, particles=10_000, seed=7)).run(max_samples=1100)
+    r = a2_run(SimParams("ihs", 3, 0.5, 0.62, 0.5, particles=10_000, seed=7))
     assert abs(r["a2"] - float(ihs.kurtosis_steady(0.5, 3, 0.62))) < 5 * r["a2_err"] + 2e-3
     assert r["collisions"] / r["attempts"] > 0.15           # the majorant is not wastefully large
     assert r["xi_reached"] == pytest.approx(0.62, rel=2e-2)
@@ -205,9 +211,11 @@ def test_kernel_against_a_plain_reference():
 
 
 def test_momentum_does_not_drift():
-    sim = Simulation(SimParams("imm", 3, 0.5, 1.0, 0.5, particles=2000, seed=5))
-    sim.run(max_samples=300)
-    assert np.abs(sim.v.mean(axis=0)).max() < 0.05     # removed at every measurement
+    sim = A2(SimParams("imm", 3, 0.5, 1.0, 0.5, particles=2000, seed=5))
+    sim.start()
+    for _ in range(300):
+        sim.step()
+    assert np.abs(sim.gas.v.mean(axis=0)).max() < 0.05     # removed at every measurement
 
 
 def test_only_the_physics_needed():
@@ -218,9 +226,9 @@ def test_only_the_physics_needed():
 
 
 def test_same_seed_same_numbers():
-    a = Simulation(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=11)).run(max_samples=1100)
-    b = Simulation(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=11)).run(max_samples=1100)
-    c = Simulation(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=12)).run(max_samples=1100)
+    a = a2_run(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=11))
+    b = a2_run(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=11))
+    c = a2_run(SimParams("ihs", 2, 0.7, 1.0, particles=1000, seed=12))
     assert a["a2"] == b["a2"] and a["collisions"] == b["collisions"]
     assert a["a2"] != c["a2"]
 
@@ -239,7 +247,6 @@ def test_relaxation_is_detected():
 def test_no_error_bar_from_short_batches():
     """Batches shorter than MIN_BATCH samples underestimate the error (measured, docs/dsmc.md):
     below MIN_TAIL post-relaxation samples a run has a mean but no error."""
-    from imm_ns.dsmc.simulate import MIN_TAIL
     y = 0.02 + 1e-3 * np.random.default_rng(1).standard_normal(MIN_TAIL)
     short = estimate(y, np.ones(MIN_TAIL))
     assert short["samples"] < MIN_TAIL and short["a2_err"] == float("inf") and abs(short["a2"] - 0.02) < 1e-3
@@ -260,7 +267,7 @@ def test_error_bars_are_calibrated_across_replicas():
 
 
 def _replica(seed):
-    r = Simulation(SimParams("imm", 3, 0.5, 0.62, 0.5, particles=2000, seed=900 + seed)).run(max_samples=1100)
+    r = a2_run(SimParams("imm", 3, 0.5, 0.62, 0.5, particles=2000, seed=900 + seed))
     return r["a2"], r["a2_err"]
 
 
@@ -283,36 +290,42 @@ def test_killed_run_resumes_as_if_never_stopped(tmp_path):
     resumed = json.loads(subprocess.run(cmd, env=env, capture_output=True, text=True, check=True).stdout)
     fresh_cmd = [sys.executable, "-m", "imm_ns.cli", "simulate", *args, "--cache", str(tmp_path / "fresh")]
     fresh = json.loads(subprocess.run(fresh_cmd, capture_output=True, text=True, check=True).stdout)
-    for key in ("a2", "a2_err", "T", "collisions", "samples", "relaxation_samples", "time"):
+    for key in ("value", "error", "T", "collisions", "samples", "relaxation_samples", "tau_int"):
         assert resumed[key] == fresh[key], key
     assert resumed["wall_s"] > 0
 
 
 def test_cache_makes_replotting_free(tmp_path, monkeypatch):
-    from imm_ns.dsmc import sweep
     p = SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=1)
-    r1 = run_point(p, stopping_rule(samples=1100), tmp_path)
-    monkeypatch.setattr(sweep, "Simulation", None)     # a second call must not simulate
-    r2 = run_points([p], stopping_rule(samples=1100), tmp_path)[0]
-    assert r1 == json.loads(json.dumps(r2)) or r1["a2"] == r2["a2"]
+    r1 = run_point(p, 1100, tmp_path)
+    monkeypatch.setattr(A2, "step", None)               # a second call must not simulate
+    r2 = run_points([A2(p, {"samples": 1100})], tmp_path)[0]
+    assert r2.cached and flat(r2.entry)["a2"] == r1["a2"]
     # a different parameter is a different key
-    assert run_points([SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=2)], stopping_rule(samples=1100),
+    assert run_points([A2(SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=2), {"samples": 1100})],
                       tmp_path, only_cached=True) == [None]
 
 
 def test_parallel_sweep_matches_serial(tmp_path):
     pts = [SimParams("imm", 2, a, 1.0, particles=1000, seed=3) for a in (0.3, 0.7)]
-    par = run_points(pts, stopping_rule(samples=1100), tmp_path / "par", workers=2)
-    ser = [run_point(p, stopping_rule(samples=1100), tmp_path / "ser") for p in pts]
-    assert [r["a2"] for r in par] == [r["a2"] for r in ser]
+    par = run_points([A2(p, {"samples": 1100}) for p in pts], tmp_path / "par", workers=2)
+    ser = [run_point(p, 1100, tmp_path / "ser") for p in pts]
+    assert [flat(o.entry)["a2"] for o in par] == [r["a2"] for r in ser]
+
+
+def test_identical_points_run_once(tmp_path):
+    """Figs. 4-6 ask for the same heat-flux points: a sweep runs each key once and returns it for each."""
+    p = SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=3)
+    out = run_points([A2(p, {"samples": 1100}), A2(p, {"samples": 1100})], tmp_path)
+    assert out[0] is out[1] and not out[0].cached
 
 
 def test_dask_local_cluster(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
-    pts = [SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=9)]
+    p = SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=9)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
-        r = run_points(pts, stopping_rule(samples=1100), tmp_path / "dask", scheduler=cl.scheduler_address)
-    assert r[0]["a2"] == run_point(pts[0], stopping_rule(samples=1100), tmp_path / "local")["a2"]
+        r = run_points([A2(p, {"samples": 1100})], tmp_path / "dask", scheduler=cl.scheduler_address)
+    assert flat(r[0].entry)["a2"] == run_point(p, 1100, tmp_path / "local")["a2"]
 
 
 @pytest.mark.parametrize("stop", [215, 217, 233])
@@ -320,32 +333,25 @@ def test_resume_with_accuracy_stop_is_exact(tmp_path, stop):
     """Stopped at a sample count that is not a multiple of the check interval and resumed, an
     --accuracy run stops where the uninterrupted one does, with the same numbers (found in review)."""
     p = SimParams("imm", 3, 0.5, 0.62, particles=2000, seed=3)
-    ref = Simulation(p).run(accuracy=1.2e-3)
-    ck = tmp_path / "c.npz"
-    assert Simulation(p, checkpoint=ck).run(accuracy=1.2e-3, stop_after_chunks=stop) is None or stop > ref["total_samples"]
-    res = Simulation(p, checkpoint=ck).run(accuracy=1.2e-3)
+    ref = flat(driver.run(A2(p, {"accuracy": 1.2e-3}), tmp_path / "ref").entry)
+    out = driver.run(A2(p, {"accuracy": 1.2e-3}), tmp_path / "c", stop_after_steps=stop)
+    assert out is None or stop > ref["total_samples"]
+    res = flat(driver.run(A2(p, {"accuracy": 1.2e-3}), tmp_path / "c").entry)
     assert (res["a2"], res["total_samples"]) == (ref["a2"], ref["total_samples"])
 
 
-def test_simulate_too_short_for_an_error_bar(tmp_path, monkeypatch):
-    """Below MIN_TAIL samples: the text says so (no '+- inf', no sigma), and the JSON stays strict (null).
-    (The command line refuses --samples below 1100; a long relaxation can still leave fewer than 1000,
-    which is what the lowered minimum stands for here.)"""
-    from click.testing import CliRunner
-
-    from imm_ns import cli
-    from imm_ns.cli import main
-    monkeypatch.setattr(cli, "MIN_SAMPLES", 100)
-    args = ["simulate", "--model", "imm", "--particles", "1000", "--samples", "300", "--cache", str(tmp_path)]
-    r = CliRunner().invoke(main, args)
-    assert r.exit_code == 0, r.output
-    assert "no error bar: " in r.output and "1000 needed" in r.output and "inf" not in r.output
-    r = CliRunner().invoke(main, args + ["--format", "json"])
-
-    def reject(token):
-        raise ValueError(f"non-JSON token {token}")
-    out = json.loads(r.stdout, parse_constant=reject)
-    assert out["a2_err"] is None and out["samples"] < 1000 and isinstance(out["a2"], float)
+def test_a_short_run_is_extended_until_it_has_an_error_bar():
+    """A sample-count run whose relaxation cut leaves fewer than MIN_TAIL samples is extended, 100 samples at
+    a time, until it has them: an a2 result always has an error bar (a result without one is never stored)."""
+    m = A2(SimParams("imm", 3, 0.5, 0.62, particles=1000, seed=2), {"samples": 1100})
+    m.start()
+    for _ in range(1100):
+        m.step()
+    m.a2s[:300] = [x + 0.5 for x in m.a2s[:300]]       # a long transient: the cut leaves < MIN_TAIL
+    assert estimate(m.a2s, m.Ts)["samples"] < MIN_TAIL and not m.done()
+    while not m.done():
+        m.step()
+    assert estimate(m.a2s, m.Ts)["samples"] >= MIN_TAIL and (len(m.a2s) - 1100) % 100 == 0
 
 
 def test_simulate_rejects_bad_samples_and_marks_cached_results(tmp_path):
@@ -358,7 +364,7 @@ def test_simulate_rejects_bad_samples_and_marks_cached_results(tmp_path):
     args = ["simulate", "--particles", "1000", "--samples", "1100", "--cache", str(tmp_path), "--format", "json"]
     first = CliRunner().invoke(main, args)
     again = CliRunner().invoke(main, args)
-    assert json.loads(first.stdout)["cached"] is False and "cached result" not in first.stderr
-    assert json.loads(again.stdout)["cached"] is True and "cached result" in again.stderr
+    assert json.loads(first.stdout)["cached"] is False and "read from" not in first.stderr
+    assert json.loads(again.stdout)["cached"] is True and f"read from the cache at {tmp_path}" in again.stderr
     r = CliRunner().invoke(main, ["simulate", "--xi", "0.01", "--cache", str(tmp_path)])
     assert r.exit_code == 2 and "allowed: xi*_s >=" in r.stderr

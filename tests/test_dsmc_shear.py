@@ -7,10 +7,16 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
+from helpers import measure
 from imm_ns.dsmc import kernel
+from imm_ns.dsmc.estimate import fit_quadratic
+from imm_ns.dsmc.gas import shear_state
+from imm_ns.dsmc.kernel import conditional_stress
+from imm_ns.dsmc.measurements import A2, Eta
+from imm_ns.dsmc.measurements.shear import ShearSeries
+from imm_ns.dsmc.measurements.usf import imm_usf_exact, propagator
+from imm_ns.dsmc.params import SimParams
 from imm_ns.dsmc.rng import seed_state
-from imm_ns.dsmc.shear import ShearRun, conditional_stress, fit_quadratic, imm_usf_exact, measure_eta, propagator, shear_state
-from imm_ns.dsmc.simulate import SimParams, Simulation
 from imm_ns.models.transport import coefficients
 
 # (tau, a, gamma, xi2): drag with x = 2 gamma tau above 0.1 (closed forms) and below (series), no drag,
@@ -200,9 +206,11 @@ A2_HASHES = {
 @pytest.mark.parametrize("point", list(A2_HASHES))
 def test_a2_runs_unchanged_by_the_shear_option(point):
     m, d, xi, beta = point
-    sim = Simulation(SimParams(m, d, 0.5, xi, beta, 0.5, particles=2000, seed=7))
-    sim.run(max_samples=30)
-    h = hashlib.sha256(sim.s.tobytes() + np.array(sim.a2s).tobytes() + sim.st.tobytes()).hexdigest()
+    sim = A2(SimParams(m, d, 0.5, xi, beta, 0.5, particles=2000, seed=7), {"samples": 30})
+    sim.start()
+    for _ in range(30):
+        sim.step()
+    h = hashlib.sha256(sim.gas.s.tobytes() + np.array(sim.a2s).tobytes() + sim.gas.st.tobytes()).hexdigest()
     assert h == A2_HASHES[point]
 
 
@@ -227,10 +235,11 @@ def test_imm_eta_agrees_with_5_14():
     """IMM, d = 3, alpha = 0.5, xi*_s = 1, beta = q = 1/2: eta*_s extrapolated from a* = 0.1, 0.15, 0.2 within
     4 sigma of (5.14), and every finite-a* point within 4 sigma of the exact finite-shear state."""
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=5000, seed=11)
-    r = measure_eta(p, samples=1100)
-    assert abs(r["z"]) < 4, r
+    r = measure(Eta(p, {"samples": 1100})).result()
+    v = r["values"]["eta"]
+    assert abs(v["value"] - v["theory"]) < 4 * v["error"], r
     assert all(abs(z) < 4 for z in r["z_finite_a"]), r["z_finite_a"]
-    assert r["eta_err"] < 0.01 * r["theory"]
+    assert v["error"] < 0.01 * v["theory"]
     # the shear heats: T above 1 by the exact O(a^2) amount, within 4 sigma
     for run in r["runs"]:
         ex = imm_usf_exact(run["a_star"], 3, 0.5, 1.0, 0.5)
@@ -239,7 +248,7 @@ def test_imm_eta_agrees_with_5_14():
 
 def test_shear_run_validates_input():
     with pytest.raises(ValueError):
-        ShearRun(SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=1000), 0.0)
+        ShearSeries(SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=1000), 0.0, 1)
 
 
 def test_simulate_quantity_eta_command():
@@ -261,7 +270,7 @@ def test_simulate_quantity_eta_command():
     again = CliRunner().invoke(main, ["simulate", "--quantity", "eta", "--particles", "2000", "--xi", "1",
                                       "--samples", "1200", "--format", "json"])
     assert json.loads(again.stdout)["cached"] is True and json.loads(again.stdout)["value"] == out["value"]
-    assert out["cached"] is False and "cached result" in again.stderr
+    assert out["cached"] is False and "read from the cache at" in again.stderr
 
 
 def test_fig3_dsmc_symbols_are_shipped_and_agree_with_the_theory(monkeypatch):
@@ -270,10 +279,9 @@ def test_fig3_dsmc_symbols_are_shipped_and_agree_with_the_theory(monkeypatch):
     (exact), and its z's calibrated (mean z^2 < 2.2); IHS reported against (b1)."""
     import numpy as np
 
-    import imm_ns.dsmc.shear as sh
     from imm_ns.figures.evaluate import evaluate
     from imm_ns.figures.scene import load_builtin
-    monkeypatch.setattr(sh, "measure_eta", lambda *a, **k: pytest.fail("simulated"))
+    monkeypatch.setattr(Eta, "step", lambda *a, **k: pytest.fail("simulated"))
     cols, meta = evaluate(load_builtin("fig3"), sim="cache")
     zs = []
     for d in (2, 3):

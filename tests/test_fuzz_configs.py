@@ -198,3 +198,155 @@ def test_hostile_config(tmp_path_factory, raw):
         err = r.stderr.splitlines()
         assert len(err) == 1 and err[0].startswith("imm-ns: error: "), r
         assert not out.exists(), r
+
+
+# -- kind: unsteady configs (Figs. 7-8 style): the same two promises ------------------------------------
+# (adversarial trial: output paths escaping --out, a list as panels[0].quantity, NaN columns without a
+# warning, and moment-equation trajectories that ran for more than 600 s were all found by hand first)
+
+UTEXT = """figure: ufuzz
+kind: unsteady
+description: "fuzz base"
+params: {q: 0.5, alpha: 0.5}
+xi_ratio: {start: 0.1, stop: 10, num: 9}
+panels:
+  - {quantity: a2, label: "(a)", label_at: [0.05, 0.05]}
+  - {quantity: kappa}
+series:
+  - {d: 3, theta: 0.5, label: "$\\\\theta=0.5$", style: {color: k, linestyle: "-"}}
+  - {d: 2, theta: 1.0, mark_steady: false}
+trajectories:
+  - {d: 3, theta: 0.5, T0: [0.05, 20], a2_0: [-0.1, 0.3], label: "moment equations"}
+axes: {xlabel: "$\\\\xi^*/\\\\xi^*_\\\\mathrm{s}$", ylabel: "$a_2$"}
+figsize: [6.8, 3.0]
+"""
+UBASE = yaml.safe_load(UTEXT)
+# 'simulated' is left out: with --no-sim, render_unsteady reads DSMC columns that were not computed (KeyError, also
+# `imm-ns plot fig7 --no-sim` on 16e40af; the drawing code is being rewritten elsewhere):
+# tests/test_unsteady_scene.py::test_no_sim_draws_unsteady_configs_with_dsmc_entries
+UKEYS = ["figure", "kind", "params", "xi_ratio", "panels", "series", "trajectories", "axes", "output",
+         "figsize", "description", "q", "alpha", "start", "stop", "num", "d", "theta", "label", "style", "mark_steady",
+         "quantity", "label_at", "T0", "a2_0", "replicas", "particles", "seed", "t_end", "xlabel", "ylabel", "color",
+         "bogus"]
+uscalars = st.one_of(scalars, st.sampled_from([0, 1e-300, 1e-100, 5e-324, 1e-6, 0.999999, 1, 2, 10, 20, 50, 100, 101,
+                                               1000, 1e300, "xi_s", "../escaped", "/tmp/imm-ns-fuzz-abs", "..", "a2",
+                                               "eta", "eD", "a2_theta", ["a2"], {"a2": 1}]))
+uvalues = st.recursive(uscalars, lambda inner: st.one_of(st.lists(inner, max_size=9),
+                                                        st.dictionaries(st.sampled_from(UKEYS), inner, max_size=3)),
+                       max_leaves=12)
+
+
+@st.composite
+def umutated(draw):
+    data = copy.deepcopy(UBASE)
+    for _ in range(draw(st.integers(1, 3))):
+        node = data
+        path = draw(st.lists(st.sampled_from(UKEYS + [0, 1]), min_size=1, max_size=3))
+        for key in path[:-1]:
+            if isinstance(node, dict) and key in node and isinstance(node[key], (dict, list)):
+                node = node[key]
+            elif isinstance(node, list) and isinstance(key, int) and key < len(node) and isinstance(node[key], (dict, list)):
+                node = node[key]
+        last = path[-1]
+        if isinstance(node, dict):
+            if draw(st.booleans()) and last in node:
+                del node[last]
+            elif not isinstance(last, int):
+                node[last] = draw(uvalues)
+        elif isinstance(node, list) and isinstance(last, int) and last < len(node):
+            node[last] = draw(uvalues)
+    return data
+
+
+def _ucheck(r, out, escaped):
+    assert not escaped.exists() and not (escaped.parent / "escaped.csv").exists(), "wrote outside --out"
+    assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
+    assert "Traceback" not in r.stdout + r.stderr
+    err = r.stderr.splitlines()
+    if r.exit_code == 0:
+        files = sorted(p.name for p in out.iterdir())
+        assert len(files) == 2 and files[0].endswith(".csv") and files[1] == files[0][:-4] + ".png", files
+        from imm_ns.figures.records import parse_csv
+        cols = parse_csv((out / files[0]).read_text())[0]
+        nan_cols = [c for c, v in cols.items() if any(isinstance(x, float) and x != x for x in v)]
+        warned = [ln for ln in err if ln.startswith("imm-ns: warning: ")]
+        for c in nan_cols:                       # every NaN column comes with its warning
+            assert any(f"column {c} " in ln for ln in warned), (c, r.stderr)
+    else:
+        assert r.exit_code == 2, r
+        assert len(err) == 1 and err[0].startswith("imm-ns: error: "), r.stderr
+        assert not out.exists()
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=umutated())
+def test_fuzzed_unsteady_config(tmp_path_factory, data):
+    tmp = tmp_path_factory.mktemp("ufuzz")
+    cfg = tmp / "c.yaml"
+    cfg.write_text(yaml.safe_dump(data, allow_unicode=True))
+    out = tmp / "sub" / "out"
+    r = isolate.run_cli(["plot", "--config", str(cfg), "--out", str(out), "--no-sim"])
+    assert not r.timed_out, r
+    _ucheck(r, out, tmp / "sub" / "escaped")
+
+
+@st.composite
+def hostile_unsteady(draw):
+    text = UTEXT
+    kind = draw(st.sampled_from(["number", "integer", "output", "quantity", "count", "grid", "nesting", "unicode"]))
+    if kind == "number":
+        key = draw(st.sampled_from(["q: 0.5", "alpha: 0.5", "theta: 0.5", "theta: 1.0", "T0: [0.05, 20]",
+                                    "a2_0: [-0.1, 0.3]", "start: 0.1", "stop: 10", "d: 3", "d: 2"]))
+        value = draw(st.sampled_from(["0", "-0.0", "5e-324", "1e-300", "1e-12", "0.999999999", "1", "1.0000001", "9",
+                                      "10", "20", "50", "100", "100.0001", "1000", "1e300", ".nan", ".inf", "-.inf",
+                                      "[1000, 1000, 1000, 1000, 1000, 1000, 1000, 1000]", "[]", "[0.5]", "xi_s"]))
+        name = key.split(":")[0]
+        if key.endswith("]") and not value.startswith("["):
+            value = f"[{value}]"
+        return text.replace(key, f"{name}: {value}", 1)
+    if kind == "integer":
+        key = draw(st.sampled_from(["q: 0.5", "theta: 0.5", "num: 9", "d: 3", "seed: 500", "replicas: 20"]))
+        digits = draw(st.sampled_from([17, 308, 309, 400, 4301]))
+        return text.replace(key, f"{key.split(':')[0]}: 1{'0' * digits}", 1)
+    if kind == "output":
+        stem = draw(st.sampled_from(["../escaped", "/tmp/imm-ns-fuzz-abs", "..", ".", "a/b", "ok_name", "x" * 101,
+                                     "con", "-", "a.b", "~", "$HOME", "..\\\\escaped"]))
+        return text + f"output: {yaml.safe_dump(stem).strip().removesuffix('...').strip()}\n"
+    if kind == "quantity":
+        value = draw(st.sampled_from(["[a2]", "{a2: 1}", "3", "null", "A2", "'a2 '", "true", "[]"]))
+        return text.replace("quantity: kappa", f"quantity: {value}", 1)
+    if kind == "count":
+        n_tr, n_t0, n_a = draw(st.sampled_from([1, 2, 8, 9])), draw(st.sampled_from([1, 8, 9])), draw(st.sampled_from([1, 8]))
+        theta = draw(st.sampled_from([0.5, 5, 20, 100]))
+        t0 = ", ".join(str(0.05 * (k + 1)) for k in range(n_t0))
+        a0 = ", ".join(str(0.1 * k - 0.1) for k in range(n_a))
+        body = "trajectories:\n" + f"  - {{d: 3, theta: {theta}, T0: [{t0}], a2_0: [{a0}]}}\n" * n_tr
+        start, end = text.index("trajectories:"), text.index("axes:")
+        return text[:start] + body + text[end:]
+    if kind == "grid":
+        num = draw(st.sampled_from([1, 2, 3, 5000, 5001, 10**7, "1e9", "2.5"]))
+        start = draw(st.sampled_from(["1e-4", "9e-5", "0.999999", "1", "0.1"]))
+        return text.replace("num: 9", f"num: {num}", 1).replace("start: 0.1", f"start: {start}", 1)
+    if kind == "nesting":
+        n = draw(st.integers(1, 2000))
+        return text.replace("{color: k, linestyle: \"-\"}", "[" * n + "]" * n, 1)
+    chars = draw(st.text(st.characters(min_codepoint=0x80, max_codepoint=0x10FFFF, blacklist_categories=["Cs"]),
+                         min_size=1, max_size=8))
+    return text.replace('description: "', 'description: "' + chars.replace("\\", "").replace('"', ""), 1)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                                  HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(text=hostile_unsteady())
+def test_hostile_unsteady_config(tmp_path_factory, text):
+    """Each case in a forked child (tests/isolate.py: 1 GiB more memory, 20 s): exit 0 with its CSV and PNG
+    (NaN columns warned), or exit 2 with one line and nothing written, inside or outside --out."""
+    tmp = tmp_path_factory.mktemp("uhostile")
+    cfg = tmp / "c.yaml"
+    cfg.write_text(text)
+    out = tmp / "sub" / "out"
+    r = isolate.run_cli(["plot", "--config", str(cfg), "--out", str(out), "--no-sim"])
+    assert not r.timed_out, r
+    _ucheck(r, out, tmp / "sub" / "escaped")
+    from pathlib import Path
+    assert not Path("/tmp/imm-ns-fuzz-abs.csv").exists()

@@ -7,15 +7,36 @@ import math
 import numpy as np
 import pytest
 
-from imm_ns.dsmc import heatflux as hf
-from imm_ns.dsmc.simulate import SimParams
+from imm_ns.dsmc import driver
+from imm_ns.dsmc.estimate import z_rule
+from imm_ns.dsmc.gas import particle_state
+from imm_ns.dsmc.measurements import Heat
+from imm_ns.dsmc.measurements import heat_states as hf
+from imm_ns.dsmc.measurements.heat import validation_points
+from imm_ns.dsmc.measurements.heat_theory import theory_values
+from imm_ns.dsmc.params import SimParams
+from imm_ns.dsmc.store import Store
 from imm_ns.models.transport import coefficients
+
+
+def _heat(p, R):
+    """R replicas of the heat-flux measurement stepped in memory: their arrays and the estimate."""
+    m = Heat(p, {"replicas": max(R, 16)})
+    m.start()
+    for _ in range(R):
+        m.step()
+    (k, mu, eD), err, _ = m.estimate()
+    th = theory_values(p)
+    out = {"PA": np.array(m.PA), "PB": np.array(m.PB), "PD": np.array(m.PD), "t": 0.05 * np.arange(51), "replicas": R}
+    for q, v, e, t in zip(("kappa", "mu", "eD"), (k, mu, eD), err, th):
+        out.update({q: v, q + "_err": e, q + "_theory": t})
+    return out
 
 
 @pytest.fixture(scope="module")
 def run():
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=20_000, seed=3)
-    return p, hf.measure_heat(p, replicas=12, seed=3)
+    return p, _heat(p, 12)
 
 
 def test_divergence_source_has_the_exact_fourth_moment(run):
@@ -84,7 +105,7 @@ def test_typed_state_reflections_and_shift():
 
 
 def test_validation_points_are_the_issue_set():
-    pts = hf.validation_points()
+    pts = validation_points()
     assert len(pts) == 14
     assert {(p.d, p.alpha, p.xi) for p in pts if p.q == 0.5} == {(d, a, x) for d in (2, 3) for a in (0.2, 0.5, 0.8)
                                                                for x in (0.62, 1.0)}
@@ -96,21 +117,22 @@ def test_shipped_validation_agrees_with_5_15_5_16_by_the_z_rule():
     against the package's (5.15), (5.16) recomputed here; the z rule of the a2 validation (claims C13)."""
     from imm_ns.models.transport import coefficients
     z = []
-    for p in hf.validation_points():
-        r = hf.cached_heat(p, only_cached=True)
-        assert r is not None, f"validation point {p} not shipped"
+    store = Store()
+    for p in validation_points():
+        o = store.load(Heat(p))
+        assert o is not None, f"validation point {p} not shipped"
         c = coefficients("imm", [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=float(p.xi))
         for q in ("kappa", "mu", "eD"):
-            assert r[q + "_err"] > 0
-            z.append((r[q] - float(c[q][0])) / r[q + "_err"])
-    assert len(z) == 42 and hf.z_rule(z), z
+            v = o.entry["values"][q]
+            assert v["error"] > 0
+            z.append((v["value"] - float(c[q][0])) / v["error"])
+    assert len(z) == 42 and z_rule(z), z
 
 
 def test_crn_leaves_imm_draws_unchanged():
     """The kernel option crn changes only IHS (IMM draws a state-independent count of numbers anyway)."""
     from imm_ns.dsmc import kernel
     from imm_ns.dsmc.rng import seed_state
-    from imm_ns.dsmc.simulate import particle_state
     rng = np.random.default_rng(0)
     out = []
     for crn in (None, True):
@@ -130,7 +152,7 @@ def test_cli_kappa_json_from_the_shipped_result(tmp_path):
     from click.testing import CliRunner
 
     from imm_ns.cli import main
-    p = hf.validation_points()[9]                      # d = 3, alpha = 0.5, xi = 1, q = 1/2
+    p = validation_points()[9]                         # d = 3, alpha = 0.5, xi = 1, q = 1/2
     env = {"IMM_NS_CACHE": str(tmp_path)}
     res = CliRunner().invoke(main, ["simulate", "--quantity", "kappa", "--model", "imm", "--d", "3", "--alpha", "0.5",
                                     "--xi", "1", "--seed", str(p.seed), "--format", "json"], env=env)
@@ -144,7 +166,8 @@ def test_cli_kappa_json_from_the_shipped_result(tmp_path):
 
 
 @pytest.mark.parametrize("args, msg", [
-    (["--quantity", "kappa", "--beta", "0", "--xi", "threshold"], "needs the exact scheme and a drag"),
+    (["--quantity", "kappa", "--beta", "0", "--xi", "threshold"], "built on a bath with drag"),
+    (["--quantity", "kappa", "--beta", "0"], "allowed: --xi threshold with --beta 0, or beta > 0 with a number"),
     (["--quantity", "a2", "--replicas", "20"], "--replicas: used with --quantity kappa, mu or eD only"),
     (["--quantity", "mu", "--samples", "2000"], "--samples: not used with --quantity mu"),
     (["--quantity", "kappa", "--replicas", "3"], "--replicas: expected an integer in [16, 4096]"),
@@ -159,27 +182,36 @@ def test_cli_heat_bad_input(args, msg, tmp_path):
 
 
 def test_interrupted_run_resumes_with_the_same_numbers(tmp_path):
-    """A checkpoint after each replica: a run stopped after 1 of 2 replicas resumes without rerunning it
-    and gives the numbers of an uninterrupted run."""
+    """A checkpoint after each replica: a run stopped after 1 of 16 replicas resumes without rerunning it
+    and gives the numbers of an uninterrupted run; the store folder may not exist yet."""
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=2000, seed=9)
-    full = hf.measure_heat(p, replicas=2, seed=9)
-    ck = tmp_path / "not-yet" / "heat.partial.npz"          # the cache folder may not exist yet
-    calls = []
+    full = driver.run(Heat(p, {"replicas": 16}), tmp_path / "full").entry
+    folder = tmp_path / "not-yet"
+    assert driver.run(Heat(p, {"replicas": 16}), folder, stop_after_steps=1) is None
+    ck = [f.name for f in folder.iterdir()]
+    assert len(ck) == 1 and ck[0].endswith(".ckpt.npz")                 # no temporaries, no lock left
+    o = driver.run(Heat(p, {"replicas": 16}), folder)
+    assert o.resumed_from.startswith("1 of 16 replicas done")
+    assert o.entry["values"] == full["values"] and o.entry["P_A"] == full["P_A"]
 
-    class Stop(Exception):
-        pass
 
-    def stop_after_first(msg):
-        calls.append(msg)
-        if "replica 1/2" in msg:
-            raise Stop
-    with pytest.raises(Stop):
-        hf.measure_heat(p, replicas=2, seed=9, checkpoint=ck, progress=stop_after_first)
-    assert ck.is_file() and [f.name for f in ck.parent.iterdir()] == [ck.name]     # no temporaries left
-    lines = []
-    resumed = hf.measure_heat(p, replicas=2, seed=9, checkpoint=ck, progress=lines.append)
-    assert lines[0].startswith("resumed from") and "1 of 2" in lines[0] and len(lines) == 2
-    assert np.array_equal(resumed["PA"], full["PA"]) and resumed["kappa"] == full["kappa"]
+def test_accuracy_rule_continues_its_pilot():
+    """--accuracy: 16 replicas first, then as many as the error says; the pilot's replicas are kept (the
+    run continues, it never starts again), and the replicas are those of a fixed-count run."""
+    p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=2000, seed=9)
+    m = Heat(p, {"accuracy": 1e-9, "quantity": "kappa"})
+    m.start()
+    for _ in range(16):
+        m.step()
+    first = [x.copy() for x in m.PA]
+    assert not m.done() and m.next_check > 16
+    m.step()
+    assert all(np.array_equal(a, b) for a, b in zip(m.PA, first)) and len(m.PA) == 17
+    fixed = Heat(p, {"replicas": 17})
+    fixed.start()
+    for _ in range(17):
+        fixed.step()
+    assert np.array_equal(np.array(fixed.PA), np.array(m.PA))
 
 
 @pytest.mark.parametrize("gamma", [0.0, 0.4])
@@ -191,7 +223,6 @@ def test_conditional_flux_is_the_mean_over_the_ou_transition(gamma):
     flux matters (a wrong factor there, d + 1 for d + 2, moves the flux by 0.024-0.07, beyond 10 standard
     errors of the average)."""
     from imm_ns.dsmc import kernel
-    from imm_ns.dsmc.simulate import particle_state
     rng = np.random.default_rng(4)
     n, d, t, xi2 = 4000, 3, 1.0, 1.0
     v = rng.standard_normal((n, d))

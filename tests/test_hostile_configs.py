@@ -14,7 +14,8 @@ import yaml
 from click.testing import CliRunner
 
 import isolate
-from imm_ns.figures import records, scene as scene_mod
+from imm_ns import files as records
+from imm_ns.figures import scene as scene_mod
 from imm_ns.cli import main
 from imm_ns.errors import InputError, OutputError
 from imm_ns.figures.scene import find_config, load_scene, parse_scene
@@ -392,7 +393,7 @@ def test_stale_temporary_files_of_dead_processes_are_cleaned(tmp_path):
     import subprocess
     import time
 
-    from imm_ns.figures.records import _host, atomic_write
+    from imm_ns.files import _host, atomic_write
     dead = subprocess.Popen(["true"])
     dead.wait()
     h = _host()

@@ -21,10 +21,17 @@ CONFIG = """figure: sweep
 params: {q: 0.5, beta: 0.5, xi: 0.62}
 alpha: {start: 0.0, stop: 1.0, num: 11}
 panels: [{d: 3}]
-series: [{model: imm, quantity: a2}]
+series: [{model: imm, quantity: QUANTITY}]
 simulated:
-  - {model: imm, alpha: [0.2, 0.4, 0.6, 0.8], particles: 20000, seed: 5, accuracy: 1.0e-6}
+  - {model: imm, quantity: QUANTITY, alpha: [0.2, 0.4, 0.6, 0.8], particles: PARTICLES, seed: 5EXTRA}
 """
+# every kind of run a config can ask for, each long enough to be interrupted (minutes per point)
+KINDS = {"a2": ("a2", 20000, ", accuracy: 1.0e-6"), "eta": ("eta_ratio", 100000, ""), "heat": ("kappa_ratio", 100000, "")}
+
+
+def config(kind):
+    q, n, extra = KINDS[kind]
+    return CONFIG.replace("QUANTITY", q).replace("PARTICLES", str(n)).replace("EXTRA", extra)
 
 
 def _procs_with(token):
@@ -45,9 +52,9 @@ def _procs_with(token):
 class Run:
     """``imm-ns plot`` of the sweep config in its own session; stderr goes to a file read by ``err``."""
 
-    def __init__(self, tmp_path, *extra):
+    def __init__(self, tmp_path, *extra, kind="a2"):
         cfg = tmp_path / "sweep.yaml"
-        cfg.write_text(CONFIG)
+        cfg.write_text(config(kind))
         self.cache = tmp_path / "cache"
         self.log = tmp_path / f"stderr-{time.monotonic_ns()}.txt"
         env = {**os.environ, "IMM_NS_CHECKPOINT_EVERY": "5"}
@@ -56,7 +63,7 @@ class Run:
         with open(self.log, "w") as fh:
             self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=fh, start_new_session=True)
         t0 = self.mtimes()
-        deadline = time.time() + 120           # running: both workers have written a (fresh) checkpoint
+        deadline = time.time() + 180           # running: both workers have written a (fresh) checkpoint
         while time.time() < deadline and not (len(self.mtimes()) == 2 and all(
                 self.mtimes()[k] > t0.get(k, 0) for k in self.mtimes())):
             time.sleep(0.05)
@@ -77,8 +84,9 @@ class Run:
         return time.monotonic() - t0
 
 
-def test_ctrl_c_stops_every_worker_and_the_rerun_resumes(tmp_path):
-    run = Run(tmp_path)
+@pytest.mark.parametrize("kind", list(KINDS))
+def test_ctrl_c_stops_every_worker_and_the_rerun_resumes(tmp_path, kind):
+    run = Run(tmp_path, kind=kind)
     before = run.mtimes()
     took = run.interrupt()
     assert took < 5, f"took {took:.1f} s to stop"
@@ -93,9 +101,10 @@ def test_ctrl_c_stops_every_worker_and_the_rerun_resumes(tmp_path):
     assert not list(run.cache.glob("*.json")), "an interrupted point was stored as a result"
     assert not (tmp_path / "out").exists(), "an interrupted plot wrote its outputs"
     # the rerun says it resumes, from the checkpoints just kept
-    again = Run(tmp_path)
+    again = Run(tmp_path, kind=kind)
     again.interrupt()
     assert "2 of them resumed from their checkpoints" in again.err, again.err
+    assert "forecast" in again.err, again.err
 
 
 def test_resim_interrupt_says_to_drop_resim(tmp_path):
@@ -105,8 +114,9 @@ def test_resim_interrupt_says_to_drop_resim(tmp_path):
     assert run.proc.returncode == 130 and "again without --resim to resume" in run.err, run.err
 
 
-def test_workers_exit_when_the_parent_is_killed(tmp_path):
-    run = Run(tmp_path)
+@pytest.mark.parametrize("kind", ["a2", "heat"])
+def test_workers_exit_when_the_parent_is_killed(tmp_path, kind):
+    run = Run(tmp_path, kind=kind)
     workers = [p for p in _procs_with(str(run.cache)) if p != run.proc.pid]
     assert len(workers) == 2, workers
     run.proc.send_signal(signal.SIGKILL)                   # the parent alone, no chance to clean up
@@ -116,6 +126,7 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
         time.sleep(0.1)
     assert _procs_with(str(run.cache)) == [], "orphaned workers kept running"
     assert len(run.mtimes()) == 2                           # each saved its checkpoint on the way out
+    assert not list(run.cache.glob("*.json")), "a worker went on after its parent died"
 
 
 def test_a_worker_killed_from_outside_ends_in_one_message(tmp_path):
@@ -131,29 +142,38 @@ def test_a_worker_killed_from_outside_ends_in_one_message(tmp_path):
 
 
 DASK_SWEEP = r'''
-import sys
+import os, sys
 from dask.distributed import LocalCluster
-from imm_ns.dsmc.simulate import SimParams
-from imm_ns.dsmc.sweep import run_points, stopping_rule
+from imm_ns.dsmc.measurements import A2, Eta, Heat
+from imm_ns.dsmc.params import SimParams
+from imm_ns.dsmc.sweep import run_points
 from imm_ns.errors import SweepInterrupted
-pts = [SimParams("imm", 3, a, 0.62, particles=20000, seed=5) for a in (0.2, 0.4)]
+kind = sys.argv[2]
+if kind == "a2":
+    pts = [A2(SimParams("imm", 3, a, 0.62, particles=20000, seed=5), {"accuracy": 1e-6}) for a in (0.2, 0.4)]
+elif kind == "eta":
+    pts = [Eta(SimParams("imm", 3, a, 1.0, particles=int(sys.argv[3]), seed=5)) for a in (0.2, 0.4)]
+else:
+    pts = [Heat(SimParams("imm", 3, a, 1.0, particles=int(sys.argv[3]), seed=5)) for a in (0.2, 0.4)]
 with LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None) as cl:
     try:
-        run_points(pts, stopping_rule(accuracy=1e-6), sys.argv[1], scheduler=cl.scheduler_address, report=print)
+        outs = run_points(pts, sys.argv[1], scheduler=cl.scheduler_address, report=print)
+        print("PIDS", os.getpid(), *[o.pid for o in outs], flush=True)
     except SweepInterrupted as e:
         print("INTERRUPTED", e, flush=True)
 '''
 
 
-def test_ctrl_c_stops_a_dask_sweep(tmp_path):
-    """Review finding: on Dask the first Ctrl-C waited for a point to finish and running tasks went on.
-    Now the workers are told to stop (their simulations checkpoint) and the call returns at once."""
+@pytest.mark.parametrize("kind", ["a2", "eta", "heat"])
+def test_ctrl_c_stops_a_dask_sweep(tmp_path, kind):
+    """On Dask the first Ctrl-C stops every kind: the workers are told to stop (their measurements
+    checkpoint) and the call returns at once."""
     pytest.importorskip("dask.distributed")
     cache = tmp_path / "cache"
     env = {**os.environ, "IMM_NS_CHECKPOINT_EVERY": "5"}
-    proc = subprocess.Popen([sys.executable, "-c", DASK_SWEEP, str(cache)], stdout=subprocess.PIPE,
+    proc = subprocess.Popen([sys.executable, "-c", DASK_SWEEP, str(cache), kind, "100000"], stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True, env=env)
-    deadline = time.time() + 120
+    deadline = time.time() + 180
     while time.time() < deadline and len(list(cache.glob("*.ckpt.npz"))) < 2:
         time.sleep(0.1)
     assert len(list(cache.glob("*.ckpt.npz"))) == 2
@@ -167,23 +187,36 @@ def test_ctrl_c_stops_a_dask_sweep(tmp_path):
     assert set(after) == set(before) and not list(cache.glob("*.json"))
 
 
+@pytest.mark.parametrize("kind", ["eta", "heat"])
+def test_dask_runs_every_kind_on_its_workers(tmp_path, kind):
+    """--scheduler distributes eta* and kappa* points too (they ran inside the client before): each
+    point is run by a Dask worker process, not the client, and stored in the client's folder."""
+    pytest.importorskip("dask.distributed")
+    out = subprocess.run([sys.executable, "-c", DASK_SWEEP, str(tmp_path / "c"), kind, "1000"], capture_output=True,
+                         text=True, timeout=600).stdout
+    pids = [ln for ln in out.splitlines() if ln.startswith("PIDS")]
+    assert pids, out
+    client, *ran = (int(x) for x in pids[0].split()[1:])
+    assert len(ran) == 2 and client not in ran, out
+    assert len(list((tmp_path / "c").glob(f"{kind}-*.json"))) == 2
+
+
 def test_interrupted_resim_then_plain_rerun_resumes_not_the_old_result(tmp_path):
     """Review finding: after an interrupted --resim sweep, the plain rerun returned the old cached
     results of the unfinished points. The old result is now set aside when its point is rerun."""
-    from imm_ns.dsmc import cache
-    from imm_ns.dsmc.simulate import SimParams
-    from imm_ns.dsmc.sweep import run_point, stopping_rule
-    p = SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=4)
-    rule = stopping_rule(samples=1100)
-    run_point(p, rule, tmp_path)
-    path, _ = cache.paths(p, rule, tmp_path)
+    from imm_ns.dsmc import driver, stop
+    from imm_ns.dsmc.measurements import A2
+    from imm_ns.dsmc.params import SimParams
+    from imm_ns.dsmc.store import Store
+    m = A2(SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=4), {"samples": 1100})
+    driver.run(m, tmp_path)
+    path = Store(tmp_path).path(m)
     assert path.exists()
-    from imm_ns.dsmc import simulate
-    simulate.request_stop()                  # as if Ctrl-C came during the --resim rerun of this point
+    stop.request_stop()                  # as if Ctrl-C came during the --resim rerun of this point
     try:
-        with pytest.raises(simulate.Interrupted):
-            run_point(p, rule, tmp_path, resim=True)
+        with pytest.raises(stop.Interrupted):
+            driver.run(m, tmp_path, resim=True)
     finally:
-        simulate.clear_stop()
+        stop.clear_stop()
     assert not path.exists() and path.with_name(path.name + ".before-resim").exists()
-    assert cache.load(p, rule, tmp_path) is None           # the plain rerun will resume, not reuse
+    assert Store(tmp_path).load(m) is None            # the plain rerun will resume, not reuse

@@ -76,12 +76,15 @@ def test_wheel_ships_results_and_golden_files(tmp_path):
 
 
 def test_default_cache_is_per_user_not_the_working_directory(monkeypatch):
-    from imm_ns.dsmc import cache
+    from imm_ns.dsmc import store
     monkeypatch.delenv("IMM_NS_CACHE", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", "/somewhere/cache")
-    assert cache.cache_dir() == Path("/somewhere/cache/imm-ns/dsmc")
+    assert store.cache_dir() == Path("/somewhere/cache/imm-ns/dsmc")
     monkeypatch.setenv("IMM_NS_CACHE", "/elsewhere")
-    assert cache.cache_dir() == Path("/elsewhere") and cache.cache_dir("/given") == Path("/given")
+    assert store.cache_dir() == Path("/elsewhere") and store.cache_dir("/given") == Path("/given")
+    # a relative folder is resolved where the command runs (Dask workers get the absolute path)
+    monkeypatch.chdir("/tmp")
+    assert store.cache_dir("rel") == Path("/tmp/rel") and store.Store("rel").folder == Path("/tmp/rel")
 
 
 def test_plot_claims_check_from_an_empty_folder(tmp_path):
@@ -170,7 +173,7 @@ def test_cached_result_has_no_forecast(tmp_path):
     first = run(*SIM, "--cache", str(tmp_path))
     assert first.exit_code == 0 and "expected: ~" in first.stderr and "this run:" in first.stderr
     again = run(*SIM, "--cache", str(tmp_path))
-    assert "cached result" in again.stderr and "expected" not in again.stderr and "predicted" not in again.stderr
+    assert f"read from the cache at {tmp_path}" in again.stderr and "expected" not in again.stderr
 
 
 def test_split_scheme_has_no_forecast(tmp_path):
@@ -181,26 +184,29 @@ def test_split_scheme_has_no_forecast(tmp_path):
 
 
 def test_compile_time_is_apart_from_simulation_time(tmp_path):
-    from imm_ns.dsmc.simulate import SimParams, Simulation
-    sim = Simulation(SimParams("imm", 3, 0.5, 0.62, particles=1000, seed=1))
-    assert sim.compile_s >= 0
-    r = sim.run(max_samples=1100)
-    assert r["wall_s"] == pytest.approx(sim.wall_run, rel=1e-3) and sim.wall_run > 0
+    from imm_ns.dsmc import driver
+    from imm_ns.dsmc.measurements import A2
+    from imm_ns.dsmc.params import SimParams
+    o = driver.run(A2(SimParams("imm", 3, 0.5, 0.62, particles=1000, seed=1), {"samples": 1100}), tmp_path)
+    assert o.compile_s >= 0 and o.wall_run_s > 0
+    assert o.entry["wall_s"] <= o.wall_run_s and o.entry["wall_s"] == pytest.approx(o.wall_run_s, rel=0.2, abs=0.05)
 
 
-def test_resumed_run_says_so(tmp_path):
-    from imm_ns.dsmc.simulate import SimParams, Simulation
-    from imm_ns.dsmc import cache
-    from imm_ns.dsmc.sweep import stopping_rule
+def test_resumed_run_says_so_and_counts_the_earlier_time(tmp_path):
+    """A resumed run reports where it resumed and how long the earlier runs took, and its stored wall time
+    is the total of all runs (issue 16: only the resumed part was reported, for heat-flux runs)."""
+    from imm_ns.dsmc import driver
+    from imm_ns.dsmc.measurements import A2
+    from imm_ns.dsmc.params import SimParams
     p = SimParams("imm", 3, 0.5, 0.62, particles=1000, seed=8)
-    rule = stopping_rule(samples=1500)
-    _, ckpt = cache.paths(p, rule, tmp_path)
-    ckpt.parent.mkdir(parents=True, exist_ok=True)
-    assert Simulation(p, checkpoint=ckpt).run(max_samples=1500, stop_after_chunks=300) is None
-    args = ["simulate", "--particles", "1000", "--seed", "8", "--samples", "1500", "--cache", str(tmp_path)]
+    assert driver.run(A2(p, {"samples": 1500}), tmp_path, stop_after_steps=300) is None
+    args = ["simulate", "--particles", "1000", "--seed", "8", "--samples", "1500", "--cache", str(tmp_path),
+            "--format", "json"]
     r = run(*args)
     assert r.exit_code == 0, r.output
-    assert "resumed from a checkpoint at sample 300" in r.stderr and "earlier runs" in r.stderr
+    assert "resumed from sample 300" in r.stderr and "earlier runs" in r.stderr
+    this = float(r.stderr.split("this run: ")[1].split(" s")[0])
+    assert json.loads(r.stdout)["wall_s"] > this
 
 
 # --- 10. cosmetics -------------------------------------------------------------------------------
@@ -219,11 +225,11 @@ def test_readme_cites_the_paper_not_a_local_path():
 
 def test_config_and_command_line_share_the_particle_minimum():
     from imm_ns.figures import scene
-    from imm_ns.dsmc import simulate
-    assert scene.MIN_PARTICLES == simulate.MIN_PARTICLES
+    from imm_ns.dsmc import params
+    assert scene.MIN_PARTICLES == params.MIN_PARTICLES
 
 
 def test_simulate_refuses_a_run_that_cannot_finish():
     """Issue 10 item 4: time estimated before starting; 1e8 samples of N = 1e6 (~1e14 collisions) refused."""
-    one_line_error(run("simulate", "--samples", "1e8", "--particles", "1e6"), "--samples:", "allowed: runs forecast")
-    one_line_error(run("simulate", "--accuracy", "1e-7", "--particles", "1e6"), "--accuracy:", "reachable within")
+    one_line_error(run("simulate", "--samples", "1e8", "--particles", "1e6"), "forecast to take about", "allowed: runs forecast")
+    one_line_error(run("simulate", "--accuracy", "1e-7", "--particles", "1e6"), "forecast to take about", "within a day")

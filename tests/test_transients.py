@@ -6,20 +6,26 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from helpers import measure
+from imm_ns.dsmc.measurements import Transient
+from imm_ns.dsmc.measurements.transient import sample_times, transient_run
+from imm_ns.dsmc.params import SimParams
 from imm_ns.models import imm
 from imm_ns.unsteady import solver as unsteady
-from imm_ns.dsmc.transient import transient_replicas, transient_run
 from imm_ns.unsteady.moments import moment_trajectory
 
 D, Q, ALPHA, XI_S = 3, 0.5, 0.5, 1.0
 THETA = float(imm.theta_steady(ALPHA, D, Q, XI_S))
-TIMES = np.geomspace(0.02, 20, 40)
+TIMES = sample_times(20.0)
 
 
 @pytest.fixture(scope="module", params=[0.05, 20.0])
 def run(request):
     T0 = request.param
-    m = transient_replicas(D, Q, ALPHA, XI_S, T0, replicas=20, particles=10_000, seed=500, times=TIMES, t_end=20.0)
+    t = measure(Transient(SimParams("imm", D, ALPHA, XI_S, 0.5, Q, particles=10_000, seed=500), T0, {"replicas": 20}))
+    r = t.result()
+    m = {"T_runs": np.array(t.T), "a2_runs": np.array(t.a2), "replicas": 20, "T": np.array(r["T"]),
+         "a2": np.array(r["a2"]), "a2_err": np.array(r["a2_err"]), "xi": XI_S * np.array(r["xi_ratio"])}
     tm, xi, a2 = moment_trajectory(D, Q, ALPHA, XI_S, T0, 0.0, t_end=21.0, num=20000)
     return T0, m, tm, xi, a2
 
@@ -51,8 +57,8 @@ def test_transients_approach_the_normal_solution(run):
 
 
 def test_a_transient_run_is_reproducible_and_starts_maxwellian():
-    t1, T1, a1 = transient_run(D, Q, ALPHA, XI_S, 0.05, particles=2000, seed=3, t_end=1.0)
-    t2, T2, a2 = transient_run(D, Q, ALPHA, XI_S, 0.05, particles=2000, seed=3, t_end=1.0)
+    t1, T1, a1, _ = transient_run(D, Q, ALPHA, XI_S, 0.05, particles=2000, seed=3, t_end=1.0)
+    t2, T2, a2, _ = transient_run(D, Q, ALPHA, XI_S, 0.05, particles=2000, seed=3, t_end=1.0)
     assert np.array_equal(T1, T2) and np.array_equal(a1, a2)
     assert t1[0] == 0 and T1[0] == pytest.approx(0.05, rel=0.05) and abs(a1[0]) < 0.05
     assert np.all(np.diff(T1[:20]) > -0.01)          # heating from a cold start

@@ -488,3 +488,221 @@ def test_unsteady_domain_is_one_line_errors(args, needle):
     r = CliRunner().invoke(main, ["table", "--model", "imm", "--d", "3", "--alpha", "0.5",
                                   *[x for kv in base.items() for x in kv]])
     assert r.exit_code == 2 and needle in r.stderr and "\n" not in r.stderr.strip(), r.stderr
+
+
+# --- adversarial trial (issue: domain of the unsteady solver) -------------------------------------------
+# Each test below failed on 16e40af (tracebacks, NaN marked valid, absolute instead of relative accuracy).
+
+DOMAIN_CSV = "unsteady_domain_values.csv"
+
+
+def _table(*args):
+    r = CliRunner().invoke(main, ["table", "--model", "imm", *args, "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(r.stdout))) if r.exit_code == 0 else []
+    return r, rows
+
+
+def _one_line(r, *needles):
+    assert r.exit_code == 2, (r.exit_code, r.output)
+    assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
+    err = r.stderr.splitlines()
+    assert len(err) == 1 and err[0].startswith("imm-ns: error: "), r.stderr
+    for n in needles:
+        assert n in err[0], err[0]
+    return err[0]
+
+
+def test_each_xi_gets_its_value_whatever_else_is_in_the_list():
+    """Finding 1: a subnormal xi* (1e-310) made a2_theta, kappa, mu, e*_D NaN at every cooling-side point of the list,
+    marked valid with no reason, after seven raw numpy warnings. Now every row is finite, valid, warning-free and
+    bit-identical to the same xi* asked alone (the panels are a function of the parameters only)."""
+    base = ("--d", "3", "--alpha", "0.5", "--theta", "0.5")
+    r, rows = _table(*base, "--xi", "1e-310,0.5,1.1,2")
+    assert r.exit_code == 0 and r.stderr == "", r.output
+    for row in rows:
+        assert row["valid"] == "True" and row["reason"] == "", row
+        assert all(math.isfinite(float(row[k])) for k in NAMES), row
+        alone = _table(*base, "--xi", row["xi"])[1][0]
+        assert all(alone[k] == row[k] for k in NAMES), (row, alone)
+    assert 0 < float(rows[0]["eD"]) < 1e-300                 # e*_D ~ xi*: subnormal, not 0, not NaN
+    for lst in ([1e-300, 0.3, 0.9, 1.5], [0.3, 2.0, 1e-20, 0.9], [0.9, 1e6, 0.3]):
+        together = unsteady.normal_solution(lst, 3, 0.5, 0.5, 0.5)
+        for i, x in enumerate(lst):
+            alone = unsteady.normal_solution([x], 3, 0.5, 0.5, 0.5)
+            assert all(alone[k][0] == together[k][i] for k in NAMES), (lst, x)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (("--d", "3", "--alpha", "0.5", "--q", "100", "--theta", "1000", "--xi", "1"), "xi*_s(theta) > 1e308"),
+    (("--d", "3", "--alpha", "1", "--q", "0.5", "--theta", "1e-300", "--xi", "1"), "allowed: 1e-100 <= xi*_s"),
+    (("--d", "3", "--alpha", "1", "--q", "10", "--theta", "1e-40", "--xi", "1"), "allowed: 1e-100 <= xi*_s"),
+    (("--d", "3", "--alpha", "1", "--q", "100", "--theta", "1e-6", "--xi", "1"), "allowed: 1e-100 <= xi*_s"),
+    (("--d", "3", "--alpha", "0.5", "--q", "100", "--theta", "100", "--xi", "5.07e232"), "here theta <= "),
+    (("--d", "3", "--alpha", "0.5", "--q", "50", "--theta", "1000", "--xi", "xi_s"), "outside the domain"),
+])
+def test_steady_point_outside_the_domain_is_one_line(args, needle):
+    """Findings 2 and 3: OverflowError, ZeroDivisionError and LinAlgError tracebacks, and a steady row of NaN marked
+    valid (q = 50, theta = 1000: xi*_s = 2e168, whose mu*, e*_D underflow): xi*_s(theta) is now kept in
+    [1e-100, 1e100] (the steady module's bound, docs/stability.md) and the error names the theta that is allowed."""
+    r = CliRunner().invoke(main, ["table", "--model", "imm", *args])
+    _one_line(r, "theta: xi*_s(theta)", needle)
+
+
+def test_tiny_xi_s_is_refused_before_any_warning():
+    """Finding 4: alpha = 1, q = 0, theta = 5e-324 printed 11 numpy warnings, then 'xi: 1 is inf xi*_s'."""
+    r = CliRunner().invoke(main, ["table", "--model", "imm", "--alpha", "1", "--q", "0", "--theta", "5e-324",
+                                  "--xi", "1"])
+    line = _one_line(r, "theta: xi*_s(theta) = 9.88e-324", "theta >= 5e-101")
+    assert "inf" not in line
+
+
+def _domain_rows():
+    from pathlib import Path
+    return list(csv.DictReader(open(Path(__file__).parent / "data" / DOMAIN_CSV)))
+
+
+DOMAIN_RTOL = 1e-12
+
+
+def test_domain_corners_match_the_independent_reference():
+    """The corners of the domain (tests/data/unsteady_domain_reference.py: the independent 45-digit reference of
+    docs/unsteady_independent.md at the float inputs): xi*/xi*_s from 1e-300 to 1e8, q from 0 to 100, theta from 0
+    to 1000, xi*_s from 3e-90 to 1e99, alpha 0, 0.34 (next to the pole 1/3 of (5.12) in d = 2), 1 - 1e-6 and 1,
+    d = 2 to 100. Same NaN pattern; every other value within DOMAIN_RTOL relative (absolute below 1e-300, where
+    float64 rounds to subnormals). On 16e40af: NaN marked valid, b and e*_D wrong in every digit as xi* -> 0."""
+    rows = _domain_rows()
+    groups = {}
+    for r in rows:
+        groups.setdefault((int(r["d"]), float(r["q"]), float(r["alpha"]), float(r["theta"])), []).append(r)
+    worst = {}
+    for (d, q, alpha, theta), rs in groups.items():
+        xi = np.array([float(r["xi"]) for r in rs])
+        out = unsteady.normal_solution(xi, d, q, alpha, theta)
+        for k in NAMES:
+            want = np.array([float(mp.mpf(r[k])) if r[k] != "NaN" else np.nan for r in rs])
+            got = np.asarray(out[k], float)
+            assert np.array_equal(np.isnan(want), np.isnan(got)), (d, q, alpha, theta, k, want, got)
+            ok = ~np.isnan(want)
+            err = np.abs(got[ok] - want[ok]) / np.maximum(np.abs(want[ok]), 1e-300 / DOMAIN_RTOL)
+            if err.size:
+                worst[(d, q, alpha, theta, k)] = float(err.max())
+            assert np.all(err <= DOMAIN_RTOL), (d, q, alpha, theta, k, got[ok], want[ok], err)
+    assert len(worst) > 80
+
+
+def test_q0_relative_accuracy_as_xi_goes_to_zero():
+    """Finding 4: at xi* = 1e-100 (d = 3, q = 0, alpha = 1/2, theta = 0.1) e*_D was -3.3e-16 and da2/dtheta -6.7e-16
+    (both positive, of order 1e-100), rounding noise of O(1) terms. Against the 40-digit power series, relative."""
+    d, alpha, theta = 3, 0.5, 0.1
+    xs = unsteady.steady_point(d, 0.0, alpha, theta)
+    for ratio in (1e-300, 1e-100, 1e-20, 1e-5):
+        r = unsteady.normal_solution([ratio * xs], d, 0.0, alpha, theta)
+        ref = q0_series(ratio, d, alpha, theta, "below", N=60)
+        for k in ("a2", "a2_theta", "eta", "eD"):
+            assert r[k][0] == pytest.approx(ref[k], rel=1e-12, abs=0), (ratio, k, r[k][0], ref[k])
+        assert np.isnan(r["kappa"][0]) and not r["valid"][0]         # theta = 0.1 > nu21 - 2 zeta (q = 0)
+
+
+def test_cooling_side_at_large_q_and_theta_is_computed():
+    """Finding 3: q = 10, theta = 100 (xi*_s = 2e25) made every cooling-side value NaN, a2 included, marked valid with
+    no reason (L = 1 - (1 - zeta/xi_s) expm1(p ln t)/x cancelled to 0); also q = 5/theta = 1000, q = 20/theta = 5,
+    q = 100/theta = 1. Now finite, valid and equal to the reference (tests/data/unsteady_domain_values.csv)."""
+    r, rows = _table("--d", "3", "--alpha", "0.5", "--q", "10", "--theta", "100", "--xi", "1e-5,1e9,xi_s")
+    assert r.exit_code == 0, r.output
+    for row in rows[:2]:
+        assert row["valid"] == "True" and all(math.isfinite(float(row[k])) for k in NAMES), row
+    ref = {(float(r_["q"]), float(r_["theta"]), r_["ratio"]): r_ for r_ in _domain_rows()}
+    want = ref[(10.0, 100.0, "1e-5")]
+    got = unsteady.normal_solution([float(want["xi"])], 3, 10.0, 0.5, 100.0)
+    for k in NAMES:
+        assert got[k][0] == pytest.approx(float(mp.mpf(want[k])), rel=DOMAIN_RTOL), k
+    for q, theta in ((5.0, 1000.0), (20.0, 5.0), (100.0, 1.0)):
+        xs = unsteady.steady_point(3, q, 0.5, theta)
+        out = unsteady.normal_solution(np.array([1e-5, 0.5, 0.99]) * xs, 3, q, 0.5, theta)
+        assert out["valid"].all() and all(np.isfinite(out[k]).all() for k in NAMES), (q, theta)
+
+
+def test_nan_always_comes_with_its_reason():
+    """No value is NaN where ``valid`` is True, and every NaN has its quantity's reason (random corners of the
+    domain: d up to 1e6, q from 0 to 100, alpha 0 to 1, theta up to 1e3, xi*/xi*_s from 1e-320 to 1e8)."""
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        d = int(rng.choice([2, 3, 10, 10**6]))
+        q = float(rng.choice([0.0, 10 ** rng.uniform(-6, 2), rng.uniform(0, 3)]))
+        alpha = float(rng.choice([0.0, 1.0, 1 - 10 ** rng.uniform(-15, -1), rng.uniform(0, 1)]))
+        theta = float(rng.choice([0.0, 10 ** rng.uniform(-40, 3), 10 ** rng.uniform(-5, 3)]))
+        if alpha == 1 and theta == 0:
+            continue
+        try:
+            xs = unsteady.steady_point(d, q, alpha, theta)
+        except InputError as exc:
+            assert "allowed: 1e-100 <= xi*_s <= 1e+100" in str(exc)
+            continue
+        ratios = np.concatenate([10 ** rng.uniform(-320, 0, 3), 1 - 10 ** rng.uniform(-15, 0, 2),
+                                 1 + 10 ** rng.uniform(-15, 8, 3)])
+        xi = ratios * xs
+        xi = xi[(xi > 0) & (xi <= 1e8 * xs)]
+        import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            r = unsteady.normal_solution(xi, d, q, alpha, theta)
+        for k in NAMES:
+            assert np.array_equal(np.isnan(r[k]), r["invalid"][k]), (d, q, alpha, theta, k)
+            if r["invalid"][k].any():
+                assert r["why"][k], (d, q, alpha, theta, k)
+        assert all(bool(v) == (not why) for v, why in zip(r["valid"], r["reason"]))
+
+
+def _eta_in_log(d, q, alpha, theta, xis, method, u0=-80.0):
+    """eta* from (5.4) alone, integrated in u = ln xi* for w = ln eta* from u0, where gamma* << zeta* (xi* -> 0 limit
+    exact to 1e-30): dw/du = (P - S e^-w)/((1+q) Lambda*). ``method``: a scipy method, or 'mpmath' (odefun, 20 digits)."""
+    z, n02 = float(imm.cooling_rate(alpha, d)), float(imm.nu_0_2(alpha, d))
+    p = q / (1 + q)
+    if method == "mpmath":
+        with mp.workdps(20):
+            a, th, qq, dd = mp.mpf(alpha), mp.mpf(theta), mp.mpf(q), mp.mpf(d)
+            zz, nn = (1 - a**2) / (2 * dd), (1 + a) * (dd + 1 - a) / (dd * (dd + 2))
+            pp = qq / (1 + qq)
+
+            def f(u, w):
+                x = mp.exp(u)
+                g = th * x**pp
+                lam = x - 2 * g - zz
+                return ((1 - qq) * lam + nn + 2 * g - 2 / (dd + 2) * mp.exp(-w)) / ((1 + qq) * lam)
+            x0 = mp.exp(u0)
+            lam0 = x0 - 2 * th * x0**pp - zz
+            sol = mp.odefun(f, u0, mp.log(2 / (dd + 2) / ((1 - qq) * lam0 + nn + 2 * th * x0**pp)))
+            return [float(mp.exp(sol(mp.log(x)))) for x in xis]
+
+    def rhs(u, w):
+        x = math.exp(u)
+        g = theta * x**p
+        lam = x - 2 * g - z
+        return [((1 - q) * lam + n02 + 2 * g - 2 / (d + 2) * math.exp(-w[0])) / ((1 + q) * lam)]
+    x0 = math.exp(u0)
+    g0 = theta * x0**p
+    w0 = math.log(2 / (d + 2) / ((1 - q) * (x0 - 2 * g0 - z) + n02 + 2 * g0))
+    sol = solve_ivp(rhs, (u0, math.log(max(xis))), [w0], method=method, rtol=1e-12, atol=1e-12,
+                    t_eval=np.log(xis))
+    return list(np.exp(sol.y[0]))
+
+
+def test_xi_s_1e99_against_three_integrators():
+    """d = 3, q = 32, alpha = 1/2, theta = 500 (xi*_s = 1e99, the largest tested): eta* at 1e-5 and 1/2 xi*_s
+    against scipy's Radau, LSODA and DOP853 on (5.4) in ln eta* (the independent reference gives another
+    function here, 25 % off; these agree with each other and with mpmath, test below)."""
+    xs = unsteady.steady_point(3, 32.0, 0.5, 500.0)
+    assert xs == pytest.approx(1e99, rel=1e-3)
+    pts = [1e-5 * xs, 0.5 * xs]
+    got = unsteady.normal_solution(pts, 3, 32.0, 0.5, 500.0)["eta"]
+    for method in ("Radau", "LSODA", "DOP853"):
+        assert rel_err(got, _eta_in_log(3, 32.0, 0.5, 500.0, pts, method)) < 1e-8, method
+
+
+@pytest.mark.slow
+def test_xi_s_1e99_against_mpmath():
+    """The same against mpmath.odefun (20 digits; about 2.5 minutes): measured 3e-12 (12 digits compared)."""
+    xs = unsteady.steady_point(3, 32.0, 0.5, 500.0)
+    pts = [1e-5 * xs, 0.5 * xs]
+    got = unsteady.normal_solution(pts, 3, 32.0, 0.5, 500.0)["eta"]
+    assert rel_err(got, _eta_in_log(3, 32.0, 0.5, 500.0, pts, "mpmath")) < 1e-11

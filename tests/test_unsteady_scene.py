@@ -30,8 +30,8 @@ def test_fig8_columns_are_the_normal_solution_with_the_steady_value_on_the_grid(
 
 
 def test_fig7_dsmc_transients_are_shipped_and_never_simulated_by_check(monkeypatch):
-    import imm_ns.dsmc.transient as tr
-    monkeypatch.setattr(tr, "transient_replicas", lambda *a, **k: pytest.fail("simulated"))
+    from imm_ns.dsmc.measurements import Transient
+    monkeypatch.setattr(Transient, "step", lambda *a, **k: pytest.fail("simulated"))
     cols, _ = evaluate(load_builtin("fig7"), sim="cache")
     for T0 in (0.05, 20, 100):
         y = cols[f"dsmc_d3_theta0.5_T{T0:g}_a2"]
@@ -72,3 +72,107 @@ def test_plot_writes_fig7_and_fig8(tmp_path):
     assert r.exit_code == 0, r.output
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig7.csv", "fig7.png", "fig8.csv", "fig8.png"]
     assert "DSMC" not in r.stderr                      # shipped
+
+
+# --- adversarial trial: kind: unsteady configs (each failed on 16e40af) ------------------------------------
+
+def _plot(tmp_path, data, *extra):
+    import yaml
+    cfg = tmp_path / "u.yaml"
+    cfg.write_text(yaml.safe_dump(data))
+    return CliRunner().invoke(main, ["plot", "--config", str(cfg), "--out", str(tmp_path / "out"), "--no-sim",
+                                     *extra])
+
+
+def _one_line(r, *needles):
+    assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
+    assert r.exit_code == 2, (r.exit_code, r.output)
+    err = r.stderr.splitlines()
+    assert len(err) == 1 and err[0].startswith("imm-ns: error: "), r.stderr
+    for n in needles:
+        assert n in err[0], err[0]
+
+
+@pytest.mark.parametrize("output", ["../escaped", "/tmp/imm-ns-escaped-unsteady", "sub/dir", ".."])
+def test_unsteady_output_is_a_file_stem(tmp_path, output):
+    """``output: ../escaped`` or an absolute path wrote outside --out (the alpha configs refuse it)."""
+    r = _plot(tmp_path, {**BASE, "output": output})
+    _one_line(r, "output: expected a file stem")
+    assert not (tmp_path / "out").exists() and not (tmp_path / "escaped.csv").exists()
+    from pathlib import Path
+    assert not Path("/tmp/imm-ns-escaped-unsteady.csv").exists()
+
+
+def test_unsteady_quantity_must_be_a_name(tmp_path):
+    """``panels[0].quantity: [a2]`` was a TypeError traceback (a list is not hashable)."""
+    _one_line(_plot(tmp_path, {**BASE, "panels": [{"quantity": ["a2"]}]}), "panels[0].quantity: unknown quantity")
+
+
+def test_nan_columns_warn_once_each_saying_why(tmp_path):
+    """q = 10, theta = 100: the CSV had 1682 NaN cells and no warning. Now the cooling side is computed, and each
+    column that keeps NaN (eta*, kappa*, mu* above xi*_s for q >= 1, e*_D for q >= 2) gets one warning with the
+    reason; columns without NaN get none."""
+    data = {**BASE, "params": {"q": 10, "alpha": 0.5},
+            "panels": [{"quantity": q} for q in ("a2", "a2_theta", "eta", "kappa", "mu", "eD")],
+            "series": [{"d": 3, "theta": 100}]}
+    r = _plot(tmp_path, data, "--no-png")
+    assert r.exit_code == 0, r.output
+    from imm_ns.figures.records import parse_csv
+    cols = parse_csv((tmp_path / "out" / "t.csv").read_text())[0]
+    nan_cols = sorted(c for c, v in cols.items() if np.isnan(np.asarray(v, float)).any())
+    assert nan_cols == sorted(f"{q}_imm_d3_theta100" for q in ("eta", "kappa", "mu", "eD"))
+    warned = [ln for ln in r.stderr.splitlines() if ln.startswith("imm-ns: warning: ")]
+    assert len(warned) == len(nan_cols), r.stderr
+    for c in nan_cols:
+        line = next(ln for ln in warned if f"column {c} " in ln)
+        assert "no unique normal solution" in line and "q = 10 >= " in line, line
+        assert int(np.isnan(np.asarray(cols[c], float)).sum()) == int(line.split(" is NaN at ")[1].split()[0])
+
+
+def test_moment_trajectories_are_bounded_before_anything_runs(tmp_path):
+    """512 trajectories at theta = 100 ran for more than 600 s with --no-sim. Now the count (T0 x a2_0, all
+    entries) and the a priori integrator cost are limited, and a config beyond is refused in one line at once."""
+    import time
+    many = [{"d": 3, "theta": 100, "T0": [0.01, 0.05, 0.1, 0.5, 2, 10, 100, 1000],
+             "a2_0": [-0.1, 0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]}] * 8
+    t0 = time.monotonic()
+    _one_line(_plot(tmp_path, {**BASE, "trajectories": many}), "trajectories[0]", "allowed: at most")
+    _one_line(_plot(tmp_path, {**BASE, "trajectories": [{"theta": 100, "T0": [0.05]}]}), "integrator evaluations")
+    stiff = [{"d": 3, "theta": 5, "T0": [0.05, 0.5, 2, 5, 1000], "a2_0": [0.0]}] * 4        # 20 trajectories
+    _one_line(_plot(tmp_path, {**BASE, "trajectories": stiff}), "trajectories[1]", "allowed: at most 1e+05 in all")
+    _one_line(_plot(tmp_path, {**BASE, "trajectories": [{"theta": 0.5, "T0": [0.05, 2, 5, 8, 10, 20],
+                                                          "a2_0": [0, 0.1, 0.2, 0.3, 0.4, 0.5]}]}),
+              "36 trajectories", "allowed: at most 32 in all")
+    assert time.monotonic() - t0 < 10
+    ok = _plot(tmp_path, {**BASE, "trajectories": [{"d": 3, "theta": 5, "T0": [0.05, 1000], "a2_0": [0.0]}]},
+               "--no-png")
+    assert ok.exit_code == 0, ok.output
+
+
+@pytest.mark.parametrize("q,theta,T0", [(0.5, 0.5, 0.01), (0.5, 0.5, 1000), (0.5, 5, 1000), (0.5, 20, 0.05),
+                                        (2.0, 0.5, 1000), (0.0, 1.0, 1e-3), (1.0, 50, 3.0), (0.25, 0.01, 100)])
+def test_evaluations_estimate_bounds_the_integrator(q, theta, T0):
+    """The a priori cost of the refusal above is not below the integrator's own count (scipy's nfev)."""
+    from unittest import mock
+
+    from scipy.integrate import solve_ivp
+
+    from imm_ns.unsteady import moments
+    xs = unsteady.steady_point(3, q, 0.5, theta)
+    seen = {}
+
+    def spy(*a, **k):
+        sol = solve_ivp(*a, **k)
+        seen["nfev"] = sol.nfev
+        return sol
+    with mock.patch("scipy.integrate.solve_ivp", spy):
+        moments.moment_trajectory(3, q, 0.5, xs, T0, 0.3, t_end=60.0, num=240)
+    assert seen["nfev"] <= moments.evaluations_estimate(3, q, 0.5, xs, T0, 60.0), seen
+
+
+def test_no_sim_draws_unsteady_configs_with_dsmc_entries(tmp_path):
+    """``imm-ns plot fig7 --no-sim`` is a KeyError traceback (found by the unsteady config fuzz)."""
+    r = CliRunner().invoke(main, ["plot", "fig7", "--no-sim", "--no-png", "--out", str(tmp_path)])
+    assert r.exit_code == 0 and r.exception is None, r.output
+    r = CliRunner().invoke(main, ["plot", "fig7", "--no-sim", "--out", str(tmp_path / "png")])
+    assert r.exit_code == 0 and r.exception is None, repr(r.exception)

@@ -23,3 +23,12 @@ class OutputError(InputError):
     The message names the file the user asked for, never a temporary file; the command line
     reports it like bad input (one line, exit status 2).
     """
+
+
+class CorruptEntry(ValueError):
+    """A DSMC cache entry or checkpoint that cannot be trusted; the message says why."""
+
+
+class RunFailed(RuntimeError):
+    """A DSMC run ended without a usable result (no error bar, a non-finite estimate); the message says
+    why. Nothing is cached."""

@@ -17,4 +17,6 @@ series:
   - {model: imm, quantity: Delta, label: "IMM, Eq. (4.17)", style: {color: k, linestyle: "-"}}
   - {model: ihs, quantity: Delta, label: "IHS, Eq. (b8)", style: {color: k, linestyle: ":", linewidth: 2.0}}
   - {model: ihs, quantity: Delta_quadratic, label: "IHS, $\\Delta^2$ term kept", style: {color: k, linestyle: "--", linewidth: 1.0}}
-axes: {xlabel: "$\\alpha$", ylabel: "$\\Delta$", legend: "center right"}
+# The legend sits above the panels (outside upper center): inside, the IMM curve ran through its entries.
+axes: {xlabel: "$\\alpha$", ylabel: "$\\Delta$", legend: "outside upper center"}
+figsize: [6.8, 3.2]

@@ -13,6 +13,10 @@ series:
 axes: {xlabel: "$\\alpha$", ylabel: "$\\eta^*_\\mathrm{s}/\\eta^*_{\\mathrm{s},0}$"}
 # DSMC symbols (beyond the paper; circles IMM, squares IHS): eta*_s by uniform shear flow at a* = 0.1, 0.15,
 # 0.2, extrapolated to a* -> 0 (docs/dsmc_transport.md), N = 10^4; shipped with imm-ns, else run and cached.
+# The IMM and IHS symbols at one alpha are drawn 0.04 apart in alpha (alpha_offset: drawing only, the CSV
+# keeps the true alpha), so that neither hides the other.
 simulated:
-  - {model: imm, quantity: eta_ratio, alpha: [0.2, 0.4, 0.6, 0.8], particles: 10000, seed: 11, label: "DSMC, IMM"}
-  - {model: ihs, quantity: eta_ratio, alpha: [0.2, 0.4, 0.6, 0.8], particles: 10000, seed: 12, label: "DSMC, IHS"}
+  - {model: imm, quantity: eta_ratio, alpha: [0.2, 0.4, 0.6, 0.8], particles: 10000, seed: 11, alpha_offset: -0.02,
+     label: "DSMC, IMM"}
+  - {model: ihs, quantity: eta_ratio, alpha: [0.2, 0.4, 0.6, 0.8], particles: 10000, seed: 12, alpha_offset: 0.02,
+     label: "DSMC, IHS"}

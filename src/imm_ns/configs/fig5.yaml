@@ -14,6 +14,10 @@ axes: {xlabel: "$\\alpha$", ylabel: "$\\mu^*_\\mathrm{s}$"}
 # DSMC symbols (beyond the paper; circles IMM, squares IHS): kappa*_s and mu*_s from one run per point, the
 # relaxation of a prepared Chapman-Enskog state (docs/dsmc_heatflux.md), 32 replicas of N = 10^5; shipped
 # with imm-ns, else run and cached (Figs. 4 and 5 share the runs).
+# The IMM and IHS symbols at one alpha are drawn 0.04 apart in alpha (alpha_offset: drawing only, the CSV
+# keeps the true alpha), so that neither hides the other.
 simulated:
-  - {model: imm, quantity: mu, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 21, label: "DSMC, IMM"}
-  - {model: ihs, quantity: mu, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 22, label: "DSMC, IHS"}
+  - {model: imm, quantity: mu, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 21, alpha_offset: -0.02,
+     label: "DSMC, IMM"}
+  - {model: ihs, quantity: mu, alpha: [0.2, 0.4, 0.6, 0.8], particles: 100000, seed: 22, alpha_offset: 0.02,
+     label: "DSMC, IHS"}

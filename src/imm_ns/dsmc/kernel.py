@@ -36,7 +36,48 @@ from numba import carray, njit, types, uint64
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from imm_ns.dsmc.rng import _R, FE as _FE, FN as _FN, KE as _KE, KNI as _KNI, RE as _RE, WE as _WE, WN as _WN
+
+# --- ziggurat tables (Marsaglia & Tsang 2000), built at import: compiled into the draws below ---
+
+_M = 2.0**55
+_R = 3.442619855899
+
+
+def _ziggurat(layers, r, v, f, finv, m):
+    """Marsaglia & Tsang (2000) ziggurat tables (k, w, f) for a decreasing density f with inverse finv:
+    ``layers`` layers of area v, base strip from r, values scaled to integers below m."""
+    kt = np.zeros(layers)
+    wt = np.zeros(layers)
+    ft = np.zeros(layers)
+    x = xt = r
+    q = v / f(x)
+    kt[0] = (x / q) * m
+    kt[1] = 0.0
+    wt[0] = q / m
+    wt[-1] = x / m
+    ft[0] = 1.0
+    ft[-1] = f(x)
+    for i in range(layers - 2, 0, -1):
+        x = finv(v / x + f(x))
+        kt[i + 1] = (x / xt) * m
+        xt = x
+        ft[i] = f(x)
+        wt[i] = x / m
+    return kt, wt, ft
+
+
+# normals: 128 layers, values in [-2^55, 2^55)
+KN, _WN, _FN = _ziggurat(128, _R, 9.91256303526217e-3, lambda x: math.exp(-0.5 * x * x),
+                       lambda y: math.sqrt(-2.0 * math.log(y)), _M)
+# |hz| < KN[i] for an integer hz is |hz| < ceil(KN[i]): an integer table, compared without a conversion
+_KNI = np.ceil(KN).astype(np.int64)
+
+_RE = 7.697117470131487          # start of the exponential's tail
+# exponentials: 256 layers, values in [0, 2^53); k as integers (ceil), compared without a conversion
+_KE, _WE, _FE = _ziggurat(256, _RE, 3.949659822581572e-3, lambda x: math.exp(-x), lambda y: -math.log(y), 2.0**53)
+_KE = np.ceil(_KE).astype(np.int64)
+
+
 
 LOOKAHEAD = 16          # attempts whose pair indices are drawn (and rows prefetched) ahead
 
@@ -591,6 +632,69 @@ def conditional_flux(s, dims, t, F, gamma, xi2):
     """``conditional_moments`` and the heat flux: (T, <v^4>, <|v|^2 v_x / 2>), from
     E[|v|^2 v_x] = e v_x (e^2 |v|^2 + (d + 2) var) (dsmc/heatflux.py)."""
     return _conditional(s, dims, t, F, gamma, xi2, True)
+
+
+@njit(cache=True)
+def conditional_stress(s, dims, t, F, gamma, xi2, a):
+    """<V_x V_y>, <V_x^2>, <V_y^2> and T = <V^2>/d at time t, each the expectation given every particle's
+    stored velocity and the exact shear-OU transition since t_p (``_ou_shear``): no particle moved,
+    no random number drawn. The mean of the stored velocities is removed first; with drag the clocks
+    are rebased to t (G_p *= F, the caller continues with F = 1). Returns (T, Pxy, Pxx, Pyy) per particle."""
+    n = s.shape[0]
+    d = len(dims)
+    _remove_mean(s, dims)                        # the a2 estimator's own mean removal
+    cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
+    sxy = 0.0
+    sxx = 0.0
+    syy = 0.0
+    s2 = 0.0
+    for p in range(n):
+        tau = t - s[p, d + 1]
+        if gamma > 0.0:
+            e = F * s[p, d]
+            s[p, d] = e
+            var = cvar * max(0.0, (1.0 - e) * (1.0 + e))
+            m, v = trunc_exp_moments(2.0 * gamma * tau, e)
+        else:
+            e = 1.0
+            var = cvar * max(0.0, tau)
+            m, v = 0.5, 1.0 / 12.0
+        at = a * tau
+        vy = e * s[p, 1]
+        vx = e * (s[p, 0] - at * s[p, 1])
+        rest = 0.0
+        for c in range(2, d):
+            rest += s[p, c] * s[p, c]
+        cxx = var * (1.0 + at * at * (m * m + v))
+        sxy += vx * vy - at * m * var
+        sxx += vx * vx + cxx
+        syy += vy * vy + var
+        s2 += vx * vx + vy * vy + e * e * rest + cxx + (d - 1) * var
+    return s2 / (n * d), sxy / n, sxx / n, syy / n
+
+
+@njit(cache=True)
+def sync_state(s, dims, t, F, gamma, xi2, st):
+    """Move every particle to time t with the exact OU transition (noise from stream 0 of ``st``),
+    then remove the mean velocity. Clocks: G_p = 1 (drag; the caller sets F = 1) or t_p = t."""
+    n = s.shape[0]
+    d = len(dims)
+    S = load(st, 0)
+    cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
+    for p in range(n):
+        if gamma > 0.0:
+            e = F * s[p, d]
+            sd = math.sqrt(cvar * max(0.0, (1.0 - e) * (1.0 + e))) if xi2 > 0.0 else 0.0
+            s[p, d] = 1.0
+        else:
+            e = 1.0
+            sd = math.sqrt(cvar * max(0.0, t - s[p, d]))
+            s[p, d] = t
+        for c in range(d):
+            x, S = normal(S)
+            s[p, c] = s[p, c] * e + sd * x
+    store(st, 0, S)
+    _remove_mean(s, dims)
 
 
 @njit(cache=True)

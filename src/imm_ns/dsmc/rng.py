@@ -1,56 +1,25 @@
-"""A small, fast, checkpointable random number generator for the compiled DSMC loop (tables and seeding;
-the compiled functions are in kernel.py, so that numba's cache sees one file).
+"""Seeds and streams of the DSMC (the generators themselves are compiled in kernel.py, so that numba's
+cache sees one file).
 
-xoshiro256** (Blackman & Vigna) for 64-bit words, seeded with splitmix64; doubles from the top 53
-bits; normals and exponentials by the Marsaglia-Tsang ziggurat (normals: 128 layers, layer index
-from the low 7 bits, value from the top 56 bits; exponentials: 256 layers, low 8 bits and top 53
-bits; so layer and value are independent). A run has two streams (8 words, saved in checkpoints):
-one for the particle indices (drawn ahead of use so that their memory can be prefetched), one for
-everything else. Tested for the moments and tails of its normals and exponentials.
+A run's random numbers come from two xoshiro256** streams (8 words, saved in checkpoints): one for
+the particle indices (drawn ahead of use so that their memory can be prefetched), one for everything
+else; :func:`seed_state` fills them from an integer seed by splitmix64.
+
+Every other seed is derived, never added to: :func:`point_seed` gives each point of a sweep (model,
+d, alpha, xi, beta, q, N, quantity) its own seed from the series' base seed, and :func:`child_seed`
+gives each run, replica or population inside a point its own, both through
+:class:`numpy.random.SeedSequence` (its hash of the entropy and the spawn key), so no two points,
+panels, runs or replicas share a stream whatever their seeds (found: ``seed + n + k`` gave run 1 of
+point n and run 0 of point n + 1 the same state and streams).
 """
 from __future__ import annotations
 
-import math
+import hashlib
+import json
 
 import numpy as np
 
-_M = 2.0**55
-_R = 3.442619855899
-
-
-def _ziggurat(layers, r, v, f, finv, m):
-    """Marsaglia & Tsang (2000) ziggurat tables (k, w, f) for a decreasing density f with inverse finv:
-    ``layers`` layers of area v, base strip from r, values scaled to integers below m."""
-    kt = np.zeros(layers)
-    wt = np.zeros(layers)
-    ft = np.zeros(layers)
-    x = xt = r
-    q = v / f(x)
-    kt[0] = (x / q) * m
-    kt[1] = 0.0
-    wt[0] = q / m
-    wt[-1] = x / m
-    ft[0] = 1.0
-    ft[-1] = f(x)
-    for i in range(layers - 2, 0, -1):
-        x = finv(v / x + f(x))
-        kt[i + 1] = (x / xt) * m
-        xt = x
-        ft[i] = f(x)
-        wt[i] = x / m
-    return kt, wt, ft
-
-
-# normals: 128 layers, values in [-2^55, 2^55)
-KN, WN, FN = _ziggurat(128, _R, 9.91256303526217e-3, lambda x: math.exp(-0.5 * x * x),
-                       lambda y: math.sqrt(-2.0 * math.log(y)), _M)
-# |hz| < KN[i] for an integer hz is |hz| < ceil(KN[i]): an integer table, compared without a conversion
-KNI = np.ceil(KN).astype(np.int64)
-
-RE = 7.697117470131487          # start of the exponential's tail
-# exponentials: 256 layers, values in [0, 2^53); k as integers (ceil), compared without a conversion
-KE, WE, FE = _ziggurat(256, RE, 3.949659822581572e-3, lambda x: math.exp(-x), lambda y: -math.log(y), 2.0**53)
-KE = np.ceil(KE).astype(np.int64)
+MASK63 = (1 << 63) - 1
 
 
 def seed_state(seed, words=4):
@@ -64,3 +33,30 @@ def seed_state(seed, words=4):
         z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & 0xFFFFFFFFFFFFFFFF
         out.append(z ^ (z >> 31))
     return np.array(out, dtype=np.uint64)
+
+
+def _seed_of(seq):
+    """A 63-bit integer seed from a SeedSequence (its first two 32-bit words of state)."""
+    lo, hi = (int(w) for w in seq.generate_state(2, np.uint32))
+    return (hi << 32 | lo) & MASK63
+
+
+def _words(text):
+    """Four 32-bit integers hashing ``text`` (a SeedSequence spawn key from any JSON-able identity)."""
+    h = hashlib.sha256(text.encode()).digest()
+    return tuple(int.from_bytes(h[4 * i: 4 * i + 4], "little") for i in range(4))
+
+
+def point_seed(base, identity):
+    """The seed of one point of a sweep: SeedSequence(base, spawn key = hash of ``identity``), where
+    ``identity`` (JSON-able) names the point: model, d, alpha, xi, beta, q, N and the quantity measured.
+    Two points of the same base seed get independent streams."""
+    key = _words(json.dumps(identity, sort_keys=True, default=str))
+    return _seed_of(np.random.SeedSequence(int(base), spawn_key=key))
+
+
+def child_seed(seed, *path):
+    """The seed of the part ``path`` (e.g. ("replica", 3) or ("shear run", 1)) of the run seeded ``seed``:
+    SeedSequence(seed, spawn key = hash of the path). Distinct paths give independent streams."""
+    key = _words(json.dumps([str(p) for p in path]))
+    return _seed_of(np.random.SeedSequence(int(seed), spawn_key=key))

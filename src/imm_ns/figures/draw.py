@@ -6,6 +6,7 @@ values (poles) are drawn as gaps, not as vertical lines.
 from __future__ import annotations
 
 import io
+import math
 import warnings
 
 import numpy as np
@@ -22,7 +23,10 @@ RC = {
     "font.size": 10,
     "axes.labelsize": 12,
     "legend.fontsize": 9,
-    "legend.frameon": False,
+    "legend.frameon": True,           # an opaque background: no curve runs through an entry
+    "legend.framealpha": 0.9,
+    "legend.edgecolor": "0.8",
+    "legend.fancybox": False,
     "xtick.direction": "in",
     "ytick.direction": "in",
     "xtick.top": True,
@@ -70,14 +74,20 @@ def render(scene, columns):
         for stem, i, k in scene.sim_columns():
             if stem not in columns:
                 continue
-            m = scene.simulated[k]
+            m, ylim = scene.simulated[k], scene.panels[i].ylim
             y, e = np.asarray(columns[stem], float), np.asarray(columns[stem + "_err"], float)
             ok = np.isfinite(y)
+            out = ok & ((y < ylim[0]) | (y > ylim[1])) if ylim else np.zeros_like(ok)
             style = {"marker": "o" if m.model == "imm" else "s", "color": "k", "markersize": 4.5, **m.style}
             color = style.pop("color")
-            axes[i].errorbar(alpha[ok], y[ok], yerr=e[ok], linestyle="none", mfc="white", mec=color, ecolor=color,
-                             capsize=2, elinewidth=0.8, label=m.label or f"DSMC, {m.model.upper()}", **style)
-            hidden.append((i, e[ok], style["markersize"]))
+            x = alpha + m.alpha_offset            # drawn beside the other model's symbol; the CSV keeps alpha
+            inside = ok & ~out
+            axes[i].errorbar(x[inside], y[inside], yerr=e[inside], linestyle="none", mfc="white", mec=color,
+                             ecolor=color, capsize=2, elinewidth=0.8, label=m.label or f"DSMC, {m.model.upper()}",
+                             **style)
+            for xk, yk, ek in zip(x[out], y[out], e[out]):
+                _draw_clipped(axes[i], xk, yk, ek, yk < ylim[0], style, color)
+            hidden.append((i, e[inside], style["markersize"]))
         for i, (ax, panel) in enumerate(zip(axes, scene.panels)):
             ax.set_xlabel(scene.xlabel)
             if i == 0 or scene.panels[i].ylim != scene.panels[0].ylim:
@@ -88,6 +98,9 @@ def render(scene, columns):
                 ax.set_ylim(*panel.ylim)
             if panel.label:
                 ax.text(*panel.label_at, panel.label, transform=ax.transAxes, ha="left", va="bottom")
+            if panel.note:
+                ax.text(*panel.note_at, panel.note, transform=ax.transAxes, ha="left", va="bottom",
+                        fontsize="x-small")
             ax.minorticks_on()
             if panel.inset:                 # series[a] - series[b], from the same CSV columns
                 _draw_inset(ax, panel.inset, alpha, columns, scene, i)
@@ -100,14 +113,49 @@ def render(scene, columns):
                 x0, y0 = panel.label_at if panel.label else (0.04, -0.05)
                 ax.text(x0, y0 + 0.09, "DSMC error bars are smaller\nthan the symbols", transform=ax.transAxes,
                         ha="left", va="bottom", fontsize="x-small")
-        axes[0].legend(loc=scene.legend)
+        legend(fig, axes[0], scene.legend)
     return fig
+
+
+def legend(fig, ax, loc):
+    """The legend of ``ax``'s entries: in the axes at ``loc``, or beside the panels ("outside ..."),
+    where no curve can run through it. Its background is opaque (RC)."""
+    if not loc.startswith("outside"):
+        return ax.legend(loc=loc)
+    handles, labels = ax.get_legend_handles_labels()
+    ncol = 1 if "right" in loc else (len(labels) if len(labels) <= 4 else math.ceil(len(labels) / 2))
+    return fig.legend(handles, labels, loc=loc, ncol=max(ncol, 1))
+
+
+def _draw_clipped(ax, x, y, e, below, style, color):
+    """A DSMC point outside the panel's ylim: its symbol on the spine it lies beyond, an arrow pointing
+    at it from inside and its value written beside the arrow (off the scale, not hidden)."""
+    from matplotlib.transforms import blended_transform_factory
+    tr = blended_transform_factory(ax.transData, ax.transAxes)
+    edge, start, end, at = (0.0, 0.12, 0.03, 0.075) if below else (1.0, 0.88, 0.97, 0.925)
+    ax.plot([x], [edge], transform=tr, linestyle="none", mfc="white", mec=color, clip_on=False, zorder=6,
+            **{k: v for k, v in style.items() if k in ("marker", "markersize")})
+    ax.annotate("", xy=(x, end), xytext=(x, start), xycoords=tr, textcoords=tr,
+                arrowprops={"arrowstyle": "->", "color": color, "linewidth": 0.8, "shrinkA": 0, "shrinkB": 0})
+    ax.annotate(_value_text(y, e), xy=(x, at), xycoords=tr, xytext=(-4, 0), textcoords="offset points",
+                ha="right", va="center", fontsize="x-small", gid="clipped DSMC point")
+
+
+def _value_text(y, e):
+    """'-0.011 +- 0.008' (mathtext, a true minus): the error to one significant digit, the value to match."""
+    if np.isfinite(e) and e > 0:
+        digits = max(0, -math.floor(math.log10(e)))
+        text = f"{y:.{digits}f} $\\pm$ {e:.{digits}f}"
+    else:
+        text = f"{y:.3g}"
+    return text.replace("-", "\u2212")
 
 
 def _labels(scene):
     """(where, text) of every label a scene draws."""
     out = [("axes.xlabel", scene.xlabel), ("axes.ylabel", scene.ylabel)]
     out += [(f"panels[{i}].label", p.label) for i, p in enumerate(scene.panels)]
+    out += [(f"panels[{i}].note", getattr(p, "note", "")) for i, p in enumerate(scene.panels)]
     out += [(f"series[{j}].label", s.label) for j, s in enumerate(scene.series)]
     out += [(f"simulated[{k}].label", m.label) for k, m in enumerate(getattr(scene, "simulated", []))]
     out += [(f"trajectories[{k}].label", t.label) for k, t in enumerate(getattr(scene, "trajectories", []))]

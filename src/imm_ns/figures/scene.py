@@ -18,7 +18,7 @@ import numpy as np
 import yaml
 
 from imm_ns.errors import InputError
-from imm_ns.figures.evaluate import SIM_FIELDS
+from imm_ns.figures.simulated import SIM_FIELDS
 from imm_ns.models.state import alpha_grid, as_number, check_model, check_params
 from imm_ns.models.transport import ONLY, QUANTITIES
 from imm_ns.models.variants import ERRATA, parse_variant, variant_name
@@ -39,7 +39,7 @@ MAX_SERIES = 32
 MAX_SIMULATED = 8                 # DSMC series, each with at most MAX_SIM_POINTS alpha values
 MAX_SIM_POINTS = 201
 MAX_PARTICLES = 10_000_000
-MIN_PARTICLES = 1000              # as the simulate command (imm_ns.dsmc.simulate.MIN_PARTICLES)
+MIN_PARTICLES = 1000              # as the simulate command (imm_ns.dsmc.params.MIN_PARTICLES)
 MAX_PARTICLE_NUMBERS = 100_000_000  # N (d + 1) floats of one DSMC state: 800 MB
 MAX_SEED = 2**63 - 1
 MAX_LABEL = 200                   # characters of a label (panel, series, axis)
@@ -51,6 +51,7 @@ FIGSIZE_WIDTH_MAX = 30.0
 YLIM_MAX = 1e100                  # |low|, |high| of ylim
 XLIM_RANGE = (-1.0, 2.0)          # alpha axis
 MIN_SPAN = 1e-9                   # high - low, relative to max(|low|, |high|)
+MAX_ALPHA_OFFSET = 0.05           # |simulated[k].alpha_offset|: a drawing offset, not a move
 
 _SHOW = reprlib.Repr()
 _SHOW.maxstring = _SHOW.maxother = 60
@@ -72,6 +73,8 @@ class Panel:
     ylim: tuple | None = None
     label_at: tuple = (0.05, 0.06)     # panel-label position, axes fraction
     inset: "Inset | None" = None
+    note: str = ""                     # a remark drawn in the panel (e.g. why one error bar is large)
+    note_at: tuple = (0.05, 0.2)       # its lower-left corner, axes fraction
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,7 @@ class Simulated:
     label: str = ""
     style: dict = field(default_factory=dict)
     quantity: str = "a2"                 # a2, or eta_ratio (uniform-shear-flow DSMC, dsmc/shear.py)
+    alpha_offset: float = 0.0            # drawn at alpha + offset (symbols of two series apart); CSV: true alpha
 
 
 @dataclass(frozen=True)
@@ -246,7 +250,8 @@ def _pair(value, where, *, kind):
 SIM_QUANTITIES = ("a2", "eta_ratio", "kappa_ratio", "mu", "eD")   # what the DSMC measures: a2; eta*_s/eta*_s0 by shear
 #                                                          flow; kappa*_s/kappa*_s0, mu*_s by heat-flux relaxation
 LEGEND_LOCS = ("best", "upper right", "upper left", "lower left", "lower right", "right", "center left",
-               "center right", "lower center", "upper center", "center")
+               "center right", "lower center", "upper center", "center",
+               "outside upper center", "outside lower center", "outside right upper")   # outside: beside the panels
 LINESTYLES = ("-", "--", "-.", ":", "solid", "dashed", "dashdot", "dotted", "none", "None", "")
 
 
@@ -310,7 +315,8 @@ def _series(raw, where):
 
 
 def _simulated(raw, where):
-    raw = _mapping(raw, where, {"model", "alpha", "accuracy", "particles", "seed", "label", "style", "quantity"})
+    raw = _mapping(raw, where, {"model", "alpha", "accuracy", "particles", "seed", "label", "style", "quantity",
+                                "alpha_offset"})
     quantity = raw.get("quantity", "a2")
     if quantity not in SIM_QUANTITIES:
         raise InputError(f"{where}.quantity: cannot simulate {_show(quantity)}; allowed: {', '.join(SIM_QUANTITIES)}")
@@ -332,9 +338,13 @@ def _simulated(raw, where):
     seed = as_number(raw.get("seed", 0), f"{where}.seed")
     if seed != int(seed) or not 0 <= seed <= MAX_SEED:
         raise InputError(f"{where}.seed: expected an integer in [0, 2**63 - 1], got {seed:g}")
+    offset = as_number(raw.get("alpha_offset", 0.0), f"{where}.alpha_offset")
+    if not abs(offset) <= MAX_ALPHA_OFFSET:
+        raise InputError(f"{where}.alpha_offset: expected a number in [-{MAX_ALPHA_OFFSET:g}, {MAX_ALPHA_OFFSET:g}] "
+                         f"(symbols drawn at alpha + offset; the CSV keeps the true alpha), got {offset:g}")
     return Simulated(model=check_model(_str(raw["model"], f"{where}.model"), f"{where}.model"), alpha=alphas, accuracy=acc,
                      particles=n, seed=int(seed), label=_label(raw.get("label", ""), f"{where}.label"),
-                     style=_style(raw.get("style"), f"{where}.style"), quantity=quantity)
+                     style=_style(raw.get("style"), f"{where}.style"), quantity=quantity, alpha_offset=offset)
 
 
 def _inset(raw, where, n_series):
@@ -388,7 +398,7 @@ def parse_scene(data, source="<config>"):
     panels = []
     for i, raw in enumerate(_list(data["panels"], f"{w}: panels", most=MAX_PANELS)):
         where = f"{w}: panels[{i}]"
-        raw = _mapping(raw, where, {"d", "label", "ylim", "label_at", "inset"})
+        raw = _mapping(raw, where, {"d", "label", "ylim", "label_at", "inset", "note", "note_at"})
         if "d" not in raw:
             raise InputError(f"{where}: missing key 'd'")
         d = check_params(raw["d"], 0.5, 0.5, 1.0, where=where).d
@@ -397,7 +407,10 @@ def parse_scene(data, source="<config>"):
                             label_at=_pair(raw["label_at"], f"{where}.label_at", kind="position")
                             if "label_at" in raw else (0.05, 0.06),
                             inset=_inset(raw["inset"], f"{where}.inset", len(data["series"]))
-                            if "inset" in raw else None))
+                            if "inset" in raw else None,
+                            note=_label(raw.get("note", ""), f"{where}.note"),
+                            note_at=_pair(raw["note_at"], f"{where}.note_at", kind="position")
+                            if "note_at" in raw else (0.05, 0.2)))
     series = tuple(_series(raw, f"{w}: series[{j}]") for j, raw in enumerate(_list(data["series"], f"{w}: series",
                                                                                most=MAX_SERIES)))
     simulated = tuple(_simulated(raw, f"{w}: simulated[{k}]")

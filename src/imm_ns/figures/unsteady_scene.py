@@ -33,6 +33,9 @@ RATIO_RANGE = (1e-4, 1e4)
 MAX_GRID = 5000
 MAX_T0 = 8
 T0_RANGE = (1e-3, 1e3)
+TRAJECTORY_T_END = 60.0            # units of 1/nu_s (evaluate_unsteady)
+MAX_TRAJECTORIES = 32              # all entries together: len(T0) x len(a2_0) each
+MAX_TRAJECTORY_EVALUATIONS = 1e5   # a priori right-hand-side evaluations, all trajectories (2-5 s here)
 
 
 @dataclass(frozen=True)
@@ -125,9 +128,46 @@ def _numbers(v, where, lo, hi, most=MAX_T0):
     return vals
 
 
+def _steady(d, q, alpha, theta, where):
+    """xi*_s of one entry, its domain error (:func:`imm_ns.unsteady.solver.steady_point`) prefixed by ``where``."""
+    from imm_ns.unsteady.solver import steady_point
+    try:
+        return steady_point(d, q, alpha, theta)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def _warn_nan_columns(s, q, alpha, x, panels, where):
+    """One warning per column of series ``s`` that will hold NaN, saying why (the reasons of
+    :func:`imm_ns.unsteady.solver.normal_solution`: no unique normal solution on that side, ...)."""
+    import warnings
+
+    from imm_ns.figures.unsteady_table import NoNormalSolutionWarning
+    from imm_ns.unsteady.solver import normal_solution, steady_point
+    r = normal_solution(x * steady_point(s.d, q, alpha, s.theta), s.d, q, alpha, s.theta)
+    for qty in dict.fromkeys(p.quantity for p in panels):
+        bad = int(np.count_nonzero(np.isnan(r[qty])))
+        if bad:
+            warnings.warn(f"{where}: column {s.stem(qty)} is NaN at {bad} of {len(x)} grid points: {r['why'][qty]}",
+                          NoNormalSolutionWarning, stacklevel=2)
+
+
+def _output(value, where):
+    """The output file stem: the alpha configs' rule (:func:`imm_ns.figures.scene.parse_scene`), so that
+    ``output: ../x`` or an absolute path cannot write outside ``--out``."""
+    import re
+
+    from imm_ns.figures.scene import _show, _str
+    value = _str(value, where, most=100)
+    if not re.fullmatch(r"[A-Za-z0-9_.-]+", value) or value in (".", ".."):
+        raise InputError(f"{where}: expected a file stem (letters, digits, '_', '.', '-'), got {_show(value)}")
+    return value
+
+
 def parse_unsteady(data, source="<config>"):
     """A ``kind: unsteady`` config (already read and size-checked by :func:`imm_ns.figures.scene.load_scene`)."""
-    from imm_ns.figures.scene import _label, _list, _mapping, _pair, _str, _style
+    from imm_ns.figures.scene import _label, _list, _mapping, _pair, _show, _str, _style
+    from imm_ns.unsteady.moments import evaluations_estimate
     from imm_ns.unsteady.solver import _check
     _mapping(data, source, TOP_KEYS)
     name = _str(data.get("figure", "figure"), f"{source}: figure", most=100)
@@ -148,8 +188,8 @@ def parse_unsteady(data, source="<config>"):
         w = f"{source}: panels[{i}]"
         p = _mapping(p, w, {"quantity", "label", "label_at"})
         qty = p.get("quantity")
-        if qty not in QUANTITIES:
-            raise InputError(f"{w}.quantity: unknown quantity {qty!r}; allowed: {', '.join(QUANTITIES)}")
+        if not isinstance(qty, str) or qty not in QUANTITIES:
+            raise InputError(f"{w}.quantity: unknown quantity {_show(qty)}; allowed: {', '.join(QUANTITIES)}")
         panels.append(UPanel(qty, _label(p.get("label", ""), f"{w}.label"),
                              _pair(p["label_at"], f"{w}.label_at", kind="position") if "label_at" in p else (0.05, 0.88)))
     series = []
@@ -158,17 +198,32 @@ def parse_unsteady(data, source="<config>"):
         s = _mapping(s, w, {"d", "theta", "label", "style", "mark_steady"})
         d, th = _d(s.get("d", 3), f"{w}.d"), _theta(s.get("theta"), f"{w}.theta")
         _check(d, q, alpha, th)
+        _steady(d, q, alpha, th, w)
         series.append(USeries(d, th, _label(s.get("label", ""), f"{w}.label"), _style(s.get("style"), f"{w}.style"),
                               bool(s.get("mark_steady", True))))
-    trajectories = []
+        _warn_nan_columns(series[-1], q, alpha, x, panels, w)
+    trajectories, count, cost = [], 0, 0.0
     for k, t in enumerate(_list(data.get("trajectories") or [], f"{source}: trajectories", nonempty=False, most=8)):
         w = f"{source}: trajectories[{k}]"
         t = _mapping(t, w, {"d", "theta", "T0", "a2_0", "style", "label"})
-        trajectories.append(Trajectories(_d(t.get("d", 3), f"{w}.d"), _theta(t.get("theta"), f"{w}.theta"),
-                                         _numbers(t.get("T0"), f"{w}.T0", *T0_RANGE),
-                                         _numbers(t.get("a2_0", [0.0]), f"{w}.a2_0", -0.5, 1.0),
-                                         _style(t.get("style"), f"{w}.style"),
-                                         _label(t.get("label", "moment equations"), f"{w}.label")))
+        tr = Trajectories(_d(t.get("d", 3), f"{w}.d"), _theta(t.get("theta"), f"{w}.theta"),
+                          _numbers(t.get("T0"), f"{w}.T0", *T0_RANGE),
+                          _numbers(t.get("a2_0", [0.0]), f"{w}.a2_0", -0.5, 1.0),
+                          _style(t.get("style"), f"{w}.style"),
+                          _label(t.get("label", "moment equations"), f"{w}.label"))
+        _check(tr.d, q, alpha, tr.theta)
+        xs = _steady(tr.d, q, alpha, tr.theta, w)
+        count += len(tr.T0) * len(tr.a2_0)
+        if count > MAX_TRAJECTORIES:
+            raise InputError(f"{w}: {count} trajectories so far (T0 x a2_0 of each entry); allowed: at most "
+                             f"{MAX_TRAJECTORIES} in all")
+        cost += len(tr.a2_0) * sum(evaluations_estimate(tr.d, q, alpha, xs, T0, TRAJECTORY_T_END) for T0 in tr.T0)
+        if cost > MAX_TRAJECTORY_EVALUATIONS:
+            raise InputError(f"{w}: the moment equations would take about {cost:.2g} integrator evaluations so far "
+                             f"(stiff for a large theta, here xi*_s = {xs:.3g}, or a hot T0); allowed: at most "
+                             f"{MAX_TRAJECTORY_EVALUATIONS:.0e} in all (docs/unsteady.md): fewer T0, a2_0 or a "
+                             "smaller theta")
+        trajectories.append(tr)
     simulated = []
     for k, m in enumerate(_list(data.get("simulated") or [], f"{source}: simulated", nonempty=False, most=4)):
         w = f"{source}: simulated[{k}]"
@@ -180,7 +235,10 @@ def parse_unsteady(data, source="<config>"):
         if not (2 <= reps <= 200 and 1000 <= n <= 1_000_000 and 0 <= seed < 2**62 and 0 < t_end <= 200):
             raise InputError(f"{w}: replicas {reps}, particles {n}, seed {seed}, t_end {t_end:g}; allowed: replicas "
                              "2-200, particles 1000-1e6, seed >= 0, 0 < t_end <= 200")
-        simulated.append(Transients(_d(m.get("d", 3), f"{w}.d"), _theta(m.get("theta"), f"{w}.theta"),
+        d_m, th_m = _d(m.get("d", 3), f"{w}.d"), _theta(m.get("theta"), f"{w}.theta")
+        _check(d_m, q, alpha, th_m)
+        _steady(d_m, q, alpha, th_m, w)
+        simulated.append(Transients(d_m, th_m,
                                     _numbers(m.get("T0"), f"{w}.T0", *T0_RANGE), reps, n, seed, t_end,
                                     _style(m.get("style"), f"{w}.style"), _label(m.get("label", "DSMC"), f"{w}.label")))
     axes = _mapping(data.get("axes") or {}, f"{source}: axes", {"xlabel", "ylabel"})
@@ -190,7 +248,7 @@ def parse_unsteady(data, source="<config>"):
         simulated=simulated, xlabel=_label(axes.get("xlabel", r"$\xi^*/\xi^*_\mathrm{s}$"), f"{source}: axes.xlabel"),
         ylabel=_label(axes.get("ylabel", ""), f"{source}: axes.ylabel"),
         description=_str(data.get("description", ""), f"{source}: description", most=1000),
-        output=_str(data.get("output", name), f"{source}: output", most=100),
+        output=_output(data.get("output", name), f"{source}: output"),
         figsize=_pair(fs, f"{source}: figsize", kind=("figsize", min(len(panels), 2))) if fs is not None else None)
 
 
@@ -201,7 +259,7 @@ TRAJECTORY_ATOL = 1e-9
 
 # --- scene -> columns ---------------------------------------------------------------------------------
 
-def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None):
+def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None, workers=None, scheduler=None):
     """(columns, meta): ``xi_ratio`` first, then per series and panel quantity the normal solution,
     the trajectories (``_x``, ``_a2``, resampled to the grid's length) and the DSMC transients
     (``_x``, ``_a2``, ``_a2_err``, NaN-padded)."""
@@ -230,37 +288,96 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None):
             described[stem] = {"moment_equations": True, "d": tr.d, "theta": tr.theta, "T0": T0, "a2_0": a0,
                                 "atol": TRAJECTORY_ATOL}
     if scene.simulated and sim != "off":
-        from imm_ns.dsmc.transient import cached_replicas
-        for m in scene.simulated:
-            xs = unsteady.steady_point(m.d, scene.q, scene.alpha, m.theta)
-            for T0, seed, stem in m.stems():
-                r = cached_replicas(m.d, scene.q, scene.alpha, xs, T0, m.replicas, m.particles, seed, m.t_end,
-                                    folder=cache, resim=resim, only_cached=(sim == "cache"), report=report)
-                if r is None:
-                    raise MissingResultError(f"{scene.source}: DSMC transient d = {m.d}, theta = {m.theta:g}, "
-                                             f"T0 = {T0:g} is neither shipped nor in the cache; run imm-ns plot "
-                                             + scene.name)
-                for suffix, key in (("_x", "xi_ratio"), ("_a2", "a2"), ("_a2_err", "a2_err")):
-                    col = np.full(n, np.nan)
-                    v = np.asarray(r[key], float)[:n]
-                    col[: len(v)] = v
-                    cols[stem + suffix] = col
-                described[stem] = {"dsmc": True, "d": m.d, "theta": m.theta, "T0": T0, "replicas": m.replicas,
-                                   "particles": m.particles, "seed": seed, "simulator": r["sim_version"]}
+        from imm_ns.figures.simulated import transient_columns
+        cols.update(transient_columns(scene, sim, cache, resim, workers, scheduler, described, report))
     return cols, {"figure": scene.name, "config": scene.source, "kind": "unsteady", "columns": described}
 
 
 # --- columns -> figure ----------------------------------------------------------------------------------
 
+DSMC_MARKERS = "s^Dvo"
+DSMC_SIZE = 3.5            # points (default; a style may set markersize)
+THIN = 2.0                 # a DSMC symbol closer than THIN symbol sizes to one already drawn is not drawn
+LOG_SPAN = 1000.0          # a panel whose values are all > 0 and span more than this is drawn on a log axis
+
+
+def _fraction(v):
+    """0.5 -> '1/2', 0.25 -> '1/4', 1.0 -> '1', 0.3 -> '0.3' (for the parameter line)."""
+    from fractions import Fraction
+    f = Fraction(v).limit_denominator(8)
+    if abs(float(f) - v) > 1e-12 or f.denominator == 1:
+        return f"{v:g}"
+    return f"{f.numerator}/{f.denominator}"
+
+
+def _parameters(scene):
+    """The parameters every series of the figure shares, as one mathtext line: 'IMM, d = 3, q = 1/2, ...'."""
+    parts = ["IMM"]
+    ds = {s.d for s in scene.series}
+    thetas = {s.theta for s in scene.series}
+    if len(ds) == 1:
+        parts.append(f"$d={next(iter(ds))}$")
+    parts += [f"$q={_fraction(scene.q)}$", rf"$\alpha={_fraction(scene.alpha)}$"]
+    if len(thetas) == 1:
+        parts.append(rf"$\theta={next(iter(thetas)):g}$")
+    return ", ".join(parts)
+
+
+STEADY_SIZE = 5.5          # points: the open circle of a steady value (series 0, 2, ...)
+BEAD_SIZE = 3.6            # the filled dot of series 1, 3, ...: it fits inside a circle
+
+
+def _steady_style(j, color):
+    """The steady-point marker of series j: open circles and filled dots (white rim: visible on their own
+    curve) alternate, so that two steady values at one place (d = 2 and 3 of Fig. 8(b), (c), within a
+    symbol of each other) show as a dot in a circle, and the legend shows each series' marker."""
+    if j % 2 == 0:
+        return {"marker": "o", "markersize": STEADY_SIZE, "mfc": "white", "mec": color, "markeredgewidth": 1.0}
+    return {"marker": "o", "markersize": BEAD_SIZE, "mfc": color, "mec": "white", "markeredgewidth": 0.8}
+
+
+def _points(fig, ax):
+    """Data (x, y) -> points inside ``ax`` (its pre-layout size; log axes in decades)."""
+    box = ax.get_position()
+    w, h = box.width * fig.get_figwidth() * 72, box.height * fig.get_figheight() * 72
+    fx, fy = (np.log10 if ax.get_xscale() == "log" else np.asarray), (np.log10 if ax.get_yscale() == "log" else np.asarray)
+    (x0, x1), (y0, y1) = fx(ax.get_xlim()), fy(ax.get_ylim())
+
+    def at(xx, yy):
+        return np.column_stack([(fx(np.asarray(xx, float)) - x0) / (x1 - x0) * w,
+                                (fy(np.asarray(yy, float)) - y0) / (y1 - y0) * h])
+    return at
+
+
+def _visible(xx, yy, lo, hi):
+    xx, yy = np.asarray(xx, float), np.asarray(yy, float)
+    ok = np.isfinite(xx) & np.isfinite(yy) & (xx >= lo) & (xx <= hi)
+    return ok
+
+
+def _thin(points, size_pt, taken):
+    """Indices of ``points`` (axes-point coordinates) to draw: a point is dropped when it lies closer than
+    size_pt (Chebyshev) to one already drawn (``taken``, updated: earlier series and the steady markers)."""
+    keep = []
+    for k, p in enumerate(points):
+        if taken and np.min(np.max(np.abs(np.asarray(taken) - p), axis=1)) < size_pt:
+            continue
+        keep.append(k)
+        taken.append(p)
+    return np.asarray(keep, int)
+
+
 def render_unsteady(scene, columns):
     from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
     from imm_ns.figures.draw import RC
     n = len(scene.panels)
     x = np.asarray(columns["xi_ratio"], float)
     one = int(np.argmin(np.abs(x - 1)))
+    lo, hi = x[0], x[-1]
     with rc_context(RC):
         fig = Figure(figsize=scene.figsize or (3.4 * min(n, 2), 2.9 * math.ceil(n / 2)), layout="constrained")
         FigureCanvasAgg(fig)
@@ -268,37 +385,90 @@ def render_unsteady(scene, columns):
         axes = np.atleast_1d(fig.subplots(rows, ncol, squeeze=False).ravel())
         for ax in axes[n:]:
             ax.set_visible(False)
+        proxies = {}                         # curve -> legend handle (the curve with its steady marker)
         for i, p in enumerate(scene.panels):
             ax = axes[i]
+            seen = []                        # values drawn inside the x range: the y range
+            steady = []                      # (value at xi* = xi*_s, color, series index)
             if p.quantity == "a2":
                 for tr in scene.trajectories:
-                    for k, (T0, a0, stem) in enumerate(tr.stems()):
+                    stems = tr.stems()
+                    label = tr.label + (f"\n({len(stems)} trajectories)" if len(stems) > 1 else "")
+                    for k, (T0, a0, stem) in enumerate(stems):
                         style = {"color": "0.55", "linewidth": 0.7, "linestyle": "-", **tr.style}
-                        ax.plot(columns[stem + "_x"], columns[stem + "_a2"], label=tr.label if k == 0 else None,
-                                **style)
-            for s in scene.series:
+                        xx, yy = columns[stem + "_x"], columns[stem + "_a2"]
+                        ax.plot(xx, yy, label=label if k == 0 else None, **style)
+                        seen.append(np.asarray(yy, float)[_visible(xx, yy, lo, hi)])
+            for j, s in enumerate(scene.series):
                 y = np.asarray(columns[s.stem(p.quantity)], float)
                 style = {"color": "k", "linestyle": "-", **s.style}
-                ax.plot(x, y, label=s.label or None, **style)
+                (curve,) = ax.plot(x, y, label=s.label or None, **style)
+                seen.append(y[np.isfinite(y)])
                 if s.mark_steady and np.isfinite(y[one]):
-                    ax.plot([1.0], [y[one]], marker="o", color=style["color"], markersize=4.5, mfc="white",
-                            linestyle="none", zorder=5)
+                    steady.append((y[one], style["color"], j))
+                    proxies[curve] = Line2D([], [], **{k: v for k, v in style.items() if k != "zorder"},
+                                            **_steady_style(j, style["color"]))
+            sims = []
             if p.quantity == "a2":
                 for m in scene.simulated:
                     for k, (T0, seed, stem) in enumerate(m.stems()):     # one marker per initial state
+                        if stem + "_a2" not in columns:                     # --no-sim: theory only
+                            continue
                         xx, yy, ee = (np.asarray(columns[stem + s], float) for s in ("_x", "_a2", "_a2_err"))
-                        ok = np.isfinite(yy)
-                        style = {"color": "k", "markersize": 3.5, **m.style, "marker": "s^Dvo"[k % 5]}
-                        color = style.pop("color")
-                        ax.errorbar(xx[ok], yy[ok], yerr=ee[ok], linestyle="none", mfc="white", mec=color,
-                                    ecolor=color, capsize=1.5, elinewidth=0.7,
-                                    label=rf"{m.label}, $T(0)/T_\mathrm{{s}}={T0:g}$", **style)
+                        ok = _visible(xx, yy, lo, hi)
+                        sims.append((m, k, T0, xx[ok], yy[ok], ee[ok]))
+                        seen.append(np.concatenate([yy[ok] - ee[ok], yy[ok] + ee[ok]]))
             ax.set_xscale("log")
-            ax.set_xlim(x[0], x[-1])
-            ax.axvline(1.0, color="0.8", linewidth=0.6, zorder=0)
+            ax.set_xlim(lo, hi)
+            vals = np.concatenate([v for v in seen if v.size]) if seen else np.array([])
+            if vals.size and np.all(vals > 0) and vals.max() / vals.min() > LOG_SPAN:
+                ax.set_yscale("log")         # mu*, e_D* above xi*_s: decades below their values before it
+                ax.set_ylim(vals.min() / 1.6, vals.max() * 1.6)
+            elif vals.size:
+                pad = 0.05 * (vals.max() - vals.min() or 1.0)
+                ax.set_ylim(vals.min() - pad, vals.max() + pad)
+            for y1, color, j in steady:
+                ax.plot([1.0], [y1], linestyle="none", zorder=5 + j % 2, color=color, gid="steady value",
+                        **_steady_style(j, color))
+            if sims:
+                _draw_transients(fig, ax, sims, [y1 for y1, _, _ in steady], p)
+            ax.axvline(1.0, color="0.8", linewidth=0.6, zorder=0, gid="steady point")
             ax.set_xlabel(scene.xlabel)
             ax.set_ylabel(scene.ylabel or QUANTITIES[p.quantity])
             if p.label:
                 ax.text(*p.label_at, p.label, transform=ax.transAxes, ha="left", va="bottom")
-        axes[0].legend(loc="upper right", fontsize="small")
+        fig.suptitle(_parameters(scene), fontsize="medium")
+        handles, labels = axes[0].get_legend_handles_labels()
+        handles = [proxies.get(h, h) for h in handles]
+        axes[0].legend(handles, labels, loc="upper right", fontsize="small", handlelength=3.0)
     return fig
+
+
+def _draw_transients(fig, ax, sims, steady, panel):
+    """The DSMC transients of an a2 panel, their symbols thinned where they would overlap one already
+    drawn (an earlier point, another transient or a steady marker; every point stays in the CSV), open
+    and under the curves; a note says so, and says when every error bar is smaller than its symbol."""
+    at = _points(fig, ax)
+    taken = [tuple(p) for p in at(np.ones(len(steady)), steady)] if steady else []
+    drawn = total = 0
+    small = True
+    for m, k, T0, xx, yy, ee in sims:
+        style = {"color": "k", "markersize": DSMC_SIZE, **m.style, "marker": DSMC_MARKERS[k % len(DSMC_MARKERS)]}
+        color = style.pop("color")
+        keep = _thin(at(xx, yy), THIN * style["markersize"], taken)
+        drawn, total = drawn + len(keep), total + len(xx)
+        ax.errorbar(xx[keep], yy[keep], yerr=ee[keep], linestyle="none", mfc="none", mec=color, ecolor=color,
+                    markeredgewidth=0.7, capsize=1.2, elinewidth=0.6, zorder=1.5,
+                    label=rf"{m.label}, $T(0)/T_\mathrm{{s}}={T0:g}$", **style)
+        if len(keep):
+            bar = at(xx[keep], yy[keep] + ee[keep])[:, 1] - at(xx[keep], yy[keep])[:, 1]     # points, up
+            small &= bool(np.max(bar) < 0.5 * style["markersize"])
+    lines = []
+    if drawn < total:
+        lines.append(f"DSMC: {drawn} of the {total} symbols drawn\n(no two overlap; all in the CSV)")
+    if drawn and small:
+        lines.append("DSMC error bars are smaller\nthan the symbols")
+    if lines:                        # lower left; above the panel label if that is there too
+        x0, y0 = panel.label_at if panel.label and panel.label_at[1] < 0.3 else (0.03, -0.06)
+        ax.text(x0, y0 + 0.09, "\n".join(lines), transform=ax.transAxes, ha="left", va="bottom",
+                fontsize="x-small", gid="dsmc note")

@@ -28,20 +28,36 @@ every number stays between about 1e-250 and 1e200, far inside float64 (docs/stab
 beyond xi*_s ~ 1e154 the formulas overflow."""
 
 
+def _shown(value):
+    """``value`` for a message: an integer of more than 20 digits is abridged (no 300-digit lines)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**20:
+        return f"an integer of {len(str(abs(value)))} digits"
+    if isinstance(value, str) and len(value) > 40:
+        return repr(value[:37] + "...")
+    return repr(value)
+
+
 def as_number(value, where, *, integer=False, what="an integer"):
-    """``value`` as a float (or int); strings such as ``'1e-3'`` (YAML 1.1) are accepted."""
+    """``value`` as a float (or, with ``integer``, an exact int); strings such as ``'1e-3'`` (YAML 1.1)
+    are accepted. Integers given as text are parsed exactly (a seed of 2**63 - 1 stays itself), not
+    through a float."""
     if isinstance(value, bool):
         raise InputError(f"{where}: expected a number, got {value!r}")
     if isinstance(value, str):
+        text = value.strip()
+        if integer and text.lstrip("+-").isdigit() and len(text) < 400:
+            return int(text)
         try:
-            value = float(value.strip())
+            value = float(text)
         except ValueError:
-            raise InputError(f"{where}: expected a number, got {value!r}") from None
+            raise InputError(f"{where}: expected a number, got {_shown(value)}") from None
+    if integer and isinstance(value, int):
+        return value
     if not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InputError(f"{where}: expected a finite number, got {value!r}")
+        raise InputError(f"{where}: expected a finite number, got {_shown(value)}")
     if integer:
         if float(value) != int(value):
-            raise InputError(f"{where}: expected {what}, got {value!r}")
+            raise InputError(f"{where}: expected {what}, got {_shown(value)}")
         return int(value)
     return float(value)
 

@@ -20,19 +20,23 @@ from pathlib import Path
 
 import numpy as np
 
-from imm_ns.figures.records import atomic_write
+from imm_ns.files import atomic_write
 
-FIT_FILE = Path(__file__).resolve().parents[1] / "data" / "accuracy_fit.json"
 
 
 def _curve(params, max_samples, every):
-    from imm_ns.dsmc.simulate import Simulation, estimate
-    sim = Simulation(params)
+    """Error and cost of one a2 run, recorded every ``every`` samples (the measurement stepped directly)."""
+    from imm_ns.dsmc.estimate import estimate
+    from imm_ns.dsmc.measurements import A2
+    sim = A2(params)
+    sim.start()
+    sim.warmup()
     rows = []
     cpu0, wall0 = time.process_time(), time.perf_counter()
     m = every
     while m <= max_samples:
-        sim.run(max_samples=m)
+        while len(sim.a2s) < m:
+            sim.step()
         est = estimate(sim.a2s, sim.Ts)
         if np.isfinite(est["a2_err"]):
             rows.append({"samples": len(sim.a2s), "collisions": sim.collisions, "cpu_s": time.process_time() - cpu0,
@@ -43,7 +47,7 @@ def _curve(params, max_samples, every):
 
 
 def dsmc_study(quick):
-    from imm_ns.dsmc.simulate import SimParams
+    from imm_ns.dsmc.params import SimParams
     runs = []
     alphas = (0.5,) if quick else (0.2, 0.5, 0.8)
     for a in alphas:
@@ -68,31 +72,39 @@ def dsmc_study(quick):
 
 def transport_study(quick):
     """DSMC transport coefficients (IMM d = 3, alpha = 1/2, xi*_s = 1, beta = q = 1/2, where (5.14)-(5.16) are
-    exact): error against wall time. eta*: the shear-flow runs to a relative target (dsmc/shear.py);
-    kappa*, mu*: one heat-flux run of R replicas (dsmc/heatflux.py), its estimator applied to the first
-    2, 4, 8, ... replicas, each with the wall time those replicas (and the steady run) took."""
-    from imm_ns.dsmc import heatflux, shear
-    from imm_ns.dsmc.simulate import SimParams
+    exact): error against wall time. eta*: the shear-flow runs to an absolute target (dsmc/measurements/shear.py);
+    kappa*, mu*, e_D*: one heat-flux run of R replicas (dsmc/measurements/heat.py), its estimator applied to
+    the first 2, 4, 8, ... replicas, each with the wall time those replicas took. Every run is new (a
+    temporary store): the times are this machine's."""
+    import tempfile
+
+    from imm_ns.dsmc import driver
+    from imm_ns.dsmc.measurements import Eta, Heat
+    from imm_ns.dsmc.measurements.heat_theory import theory_values
+    from imm_ns.dsmc.measurements.shear import eta_theory
+    from imm_ns.dsmc.params import SimParams
     rows = []
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=10_000, seed=17)
+    th = eta_theory(p)
     for rel in ((0.004,) if quick else (0.004, 0.002, 0.001)):
-        r = shear.eta_to_accuracy(p, rel=rel)
-        rows.append(("eta", f"target {rel:g}", r["wall_s"], r["eta"], r["eta_err"], r["theory"]))
+        with tempfile.TemporaryDirectory() as tmp:
+            e = driver.run(Eta(p, {"accuracy": rel * th}), tmp).entry
+        rows.append(("eta", f"target {rel:g}", e["wall_s"], e["values"]["eta"]["value"], e["values"]["eta"]["error"], th))
     n, R = (20_000, 4) if quick else (100_000, 32)
     hp = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=n, seed=17)
-    h = heatflux.measure_heat(hp, replicas=R, seed=17)
+    h = Heat(hp, {"replicas": max(R, 16)})
+    h.start()
+    h.warmup()
+    while len(h.PA) < R:
+        h.step()
+    kth, mth, eth = theory_values(hp)
     k = 2
     while k <= R:
-        PA, PB = h["PA"][:k], h["PB"][:k]
-        PD = h["PD"][:k]
-        kap, mu, eD, det = heatflux.coefficients_from(h["t"], PA, PB, hp, PD=PD)
-        jk = np.array([heatflux.coefficients_from(h["t"], np.delete(PA, i, 0), np.delete(PB, i, 0), hp, 0.5, 2.5, det,
-                                                  np.delete(PD, i, 0))[:3] for i in range(k)])
-        err = np.sqrt((k - 1) / k * np.sum((jk - jk.mean(0)) ** 2, axis=0))
-        wall = h["steady_wall_s"] * k / R + sum(h["replica_wall_s"][:k])
-        rows.append(("kappa", f"{k} replicas of N = {n}", wall, kap, float(err[0]), h["kappa_theory"]))
-        rows.append(("mu", f"{k} replicas of N = {n}", wall, mu, float(err[1]), h["mu_theory"]))
-        rows.append(("eD", f"{k} replicas of N = {n}", wall, eD, float(err[2]), h["eD_theory"]))
+        (kap, mu, eD), err, _ = h.estimate(k)
+        wall = sum(h.walls[:k])
+        rows.append(("kappa", f"{k} replicas of N = {n}", wall, kap, float(err[0]), kth))
+        rows.append(("mu", f"{k} replicas of N = {n}", wall, mu, float(err[1]), mth))
+        rows.append(("eD", f"{k} replicas of N = {n}", wall, eD, float(err[2]), eth))
         k *= 2
     return rows
 
@@ -171,16 +183,19 @@ def numerics_study(quick=False):
 
 
 def parallel_study(quick):
-    from imm_ns.dsmc.simulate import SimParams
-    from imm_ns.dsmc.sweep import run_points, stopping_rule
+    """Wall time of a sweep of 4 a2 points (the minimum run of 1100 samples each) on 1 and 2 processes."""
     import tempfile
-    n, samples = (5000, 150) if quick else (100_000, 400)
-    pts = [SimParams("imm", 3, a, 0.62, 0.5, 0.5, n, seed=31) for a in (0.2, 0.4, 0.6, 0.8)]
+
+    from imm_ns.dsmc.measurements import A2
+    from imm_ns.dsmc.params import SimParams
+    from imm_ns.dsmc.sweep import run_points
+    n = 5000 if quick else 50_000
+    pts = [A2(SimParams("imm", 3, a, 0.62, 0.5, 0.5, n, seed=31), {"samples": 1100}) for a in (0.2, 0.4, 0.6, 0.8)]
     out = []
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            run_points(pts, stopping_rule(samples=samples), folder=tmp, workers=workers)
+            run_points(pts, folder=tmp, workers=workers)
             out.append((workers, time.perf_counter() - t0))
     return out
 
@@ -198,32 +213,11 @@ def fit(runs):
             for k, v in out.items()}
 
 
-def predict(model, particles, accuracy, fits=None):
-    """(collisions, seconds, fit key) expected for a standard error ``accuracy`` from the study's fit
-    SE = c/sqrt(collisions) of the nearest N, and never fewer than the minimum run (MIN_TAIL samples
-    after a short relaxation, about N collisions each); None if no fit is known."""
-    from imm_ns.dsmc.simulate import MIN_TAIL
-    fits = fits if fits is not None else (json.loads(FIT_FILE.read_text()) if FIT_FILE.is_file() else {})
-    keys = [k for k in fits if k.startswith(model + ",")]
-    if not keys:
-        return None
-    k = min(keys, key=lambda s: abs(math.log(int(s.split(",")[1]) / particles)))
-    coll = max((fits[k]["c"] / accuracy) ** 2, (MIN_TAIL + 5) * particles)
-    return coll, coll * fits[k]["s_per_collision"], k
+from imm_ns.dsmc.forecast import FIT_FILE, predict, seconds_per_collision  # noqa: E402,F401 (used by simulate)
 
 
 OUTPUTS = ("accuracy_dsmc.csv", "accuracy_dsmc.png", "accuracy_numerics.csv", "accuracy_numerics.png",
            "accuracy_parallel.csv", "accuracy_fit.json", "accuracy_transport.csv")
-
-
-def seconds_per_collision(model, particles, fits=None):
-    """Measured seconds per (accepted) collision of the exact scheme at the nearest N of the fit, or None."""
-    fits = fits if fits is not None else (json.loads(FIT_FILE.read_text()) if FIT_FILE.is_file() else {})
-    keys = [k for k in fits if k.startswith(model + ",")]
-    if not keys:
-        return None
-    k = min(keys, key=lambda s: abs(math.log(int(s.split(",")[1]) / particles)))
-    return fits[k]["s_per_collision"]
 
 
 def write_outputs(out, runs, num, par, fits):
@@ -281,8 +275,13 @@ _STYLE = {("imm", "exact", 10_000): ("C0", "-"), ("imm", "exact", 100_000): ("C1
 
 
 def _plot_dsmc(out, runs):
-    """Error of a2 against CPU time: one panel per alpha (the runs are single-process, so wall time
-    is the same to within the machine's noise: accuracy_dsmc.csv holds both)."""
+    """Error of a2 against CPU time (top row) and wall time (bottom row), one column per alpha; the
+    runs are single-process, so the two agree to within the machine's noise (their ratio is printed)."""
+    fig = _dsmc_figure(runs)
+    fig.savefig(out / "accuracy_dsmc.png", dpi=150)
+
+
+def _dsmc_figure(runs):
     from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -291,54 +290,71 @@ def _plot_dsmc(out, runs):
 
     from imm_ns.figures.draw import RC
     alphas = sorted({a for m, _, _, a, _ in runs})
+    clocks = (("cpu_s", "CPU time (s)"), ("wall_s", "wall time (s)"))
     with rc_context(RC):
-        fig = Figure(figsize=(3.3 * len(alphas), 3.9), layout="constrained")
+        fig = Figure(figsize=(3.3 * len(alphas), 6.8), layout="constrained")
         FigureCanvasAgg(fig)
-        axes = fig.subplots(1, len(alphas), squeeze=False)[0]
-        extra = iter(f"C{k}" for k in range(5, 10))
-        for model, scheme, n, a, rows in runs:
-            if not rows:
-                continue
-            ax = axes[alphas.index(a)]
-            color, ls = _STYLE.get((model, scheme, n)) or (next(extra), "-")
-            what = rf"{model.upper()}, $N={_n_tex(n)}$" + (
-                rf", split $\Delta t={scheme.partition('=')[2]}/\nu_\mathrm{{s}}$" if scheme.startswith("split") else "")
-            t = np.array([r["cpu_s"] for r in rows])
-            ax.loglog(t, [r["a2_err"] for r in rows], ls, color=color, label=what + ": std. error")
-            if model == "imm":
-                ae = np.array([max(r["abs_err"], 1e-7) for r in rows])
-                ax.loglog(t, ae, "o", ms=3, mfc="none", color=color,
-                          label=what + r": $|a_2 - a_2^{(3.13)}|$")
-        for col, a in enumerate(alphas):
-            ax = axes[col]
-            first = next((rows for m, sc, n, aa, rows in runs if m == "imm" and sc == "exact" and aa == a and rows), None)
-            if first:      # the statistical law, anchored at the first IMM point
-                t0, e0 = first[0]["cpu_s"], first[0]["a2_err"]
-                ts = np.geomspace(t0, ax.get_xlim()[1], 10)
-                ax.loglog(ts, e0 * np.sqrt(t0 / ts), "k:", lw=0.8, label=r"$\propto t^{-1/2}$")
-            ax.set_xlabel("CPU time (s)")
-            ax.xaxis.set_minor_formatter(NullFormatter())     # less than a decade: minor labels overlap
-            ax.set_ylabel(r"error of $a_{2,\mathrm{s}}$")
-            ax.set_title(rf"$\alpha={a}$, $d=3$, $\xi^*_\mathrm{{s}}=0.62$", fontsize=9)
+        grid = fig.subplots(2, len(alphas), squeeze=False)
+        for row, (clock, xlabel) in enumerate(clocks):
+            axes = grid[row]
+            extra = iter(f"C{k}" for k in range(5, 10))
+            for model, scheme, n, a, rows in runs:
+                if not rows:
+                    continue
+                ax = axes[alphas.index(a)]
+                color, ls = _STYLE.get((model, scheme, n)) or (next(extra), "-")
+                what = rf"{model.upper()}, $N={_n_tex(n)}$" + (
+                    rf", split $\Delta t={scheme.partition('=')[2]}/\nu_\mathrm{{s}}$" if scheme.startswith("split")
+                    else "")
+                t = np.array([r[clock] for r in rows])
+                ax.loglog(t, [r["a2_err"] for r in rows], ls, color=color, label=what + ": std. error")
+                if model == "imm":
+                    ae = np.array([max(r["abs_err"], 1e-7) for r in rows])
+                    ax.loglog(t, ae, "o", ms=3, mfc="none", color=color,
+                              label=what + r": $|a_2 - a_2^{(3.13)}|$")
+            for col, a in enumerate(alphas):
+                ax = axes[col]
+                first = next((rows for m, sc, n, aa, rows in runs if m == "imm" and sc == "exact" and aa == a
+                              and rows), None)
+                if first:      # the statistical law, anchored at the first IMM point
+                    t0, e0 = first[0][clock], first[0]["a2_err"]
+                    ts = np.geomspace(t0, ax.get_xlim()[1], 10)
+                    ax.loglog(ts, e0 * np.sqrt(t0 / ts), "k:", lw=0.8, label=r"$\propto t^{-1/2}$")
+                ax.set_xlabel(xlabel)
+                ax.xaxis.set_minor_formatter(NullFormatter())     # less than a decade: minor labels overlap
+                if col == 0:
+                    ax.set_ylabel(r"error of $a_{2,\mathrm{s}}$")
+                ax.set_title(rf"$\alpha={a}$, $d=3$, $\xi^*_\mathrm{{s}}=0.62$: against {xlabel[:-4]}", fontsize=9)
+        ratio = np.array([r["wall_s"] / r["cpu_s"] for *_, rows in runs for r in rows if r["cpu_s"] > 0])
+        if ratio.size:
+            fig.suptitle(f"one process per run: wall time / CPU time = {ratio.min():.2f} to {ratio.max():.2f}",
+                         fontsize=9)
         seen = {}
-        for ax in axes:
+        for ax in grid[0]:
             for h, lab in zip(*ax.get_legend_handles_labels()):
                 seen.setdefault(lab, h)
         fig.legend(list(seen.values()), list(seen), loc="outside lower center", ncol=min(3, max(1, len(alphas))),
                    fontsize=7)
-        fig.savefig(out / "accuracy_dsmc.png", dpi=150)
+    return fig
 
 
 def _plot_numerics(out, num):
+    fig = _numerics_figure(num)
+    fig.savefig(out / "accuracy_numerics.png", dpi=150)
+
+
+def _numerics_figure(num):
+    """Error against tolerance (left) and time (right), one y axis for both (labelled once, short: the
+    long label was clipped, repeated over the left panel and ran into the legend)."""
     from matplotlib import rc_context
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     from imm_ns.figures.draw import RC
     with rc_context(RC):
-        fig = Figure(figsize=(7.0, 3.6), layout="constrained")
+        fig = Figure(figsize=(7.0, 4.0), layout="constrained")
         FigureCanvasAgg(fig)
-        ax1, ax2 = fig.subplots(1, 2)
+        ax1, ax2 = fig.subplots(1, 2, sharey=True)
         groups = {}
         for m, v, t, e, s in num:
             groups.setdefault((m, v), []).append((t, max(e, 1e-18), s))
@@ -351,11 +367,12 @@ def _plot_numerics(out, num):
                 ax1.axhline(e[0], color=f"C{k}", ls="--", label=lab + " (no tolerance)")
             ax2.loglog(s, e, "o-" if len(s) > 1 else "s", color=f"C{k}")
         ax1.set_xlabel("tolerance")
-        ax1.set_ylabel("error vs high-precision (mpmath) reference")
+        ax1.set_ylabel("error")
         ax2.set_xlabel("time per evaluation (s)")
-        ax2.set_ylabel("error vs high-precision (mpmath) reference")
+        ax2.tick_params(labelleft=False)
+        fig.suptitle("error against a high-precision (mpmath) reference", fontsize=10)
         fig.legend(*ax1.get_legend_handles_labels(), loc="outside lower center", ncol=2, fontsize=7)
-        fig.savefig(out / "accuracy_numerics.png", dpi=150)
+    return fig
 
 
 def cost_table(runs, fits):

@@ -277,10 +277,11 @@ def transport_dsmc(cache=None):
     """Beyond the paper's figures: its transport coefficients against DSMC measurements of them.
 
     C15 (IMM, Sec. I: "we determine the exact forms of ... eta, kappa ... and mu"): the 14 validation points
-    of kappa*, mu* (dsmc/heatflux.py) and the IMM eta points of Fig. 3, by the z rule of C13. C16 (IHS,
+    of kappa*, mu* (dsmc/measurements/heat.py) and the IMM eta points of Fig. 3, by the z rule of C13. C16 (IHS,
     Appendix B, first Sonine approximation, the dashed lines of Figs. 3-5): the IHS DSMC points of Figs. 3-5
     by the same rule; a resolved difference is a finding about the approximation, reported with its size."""
-    from imm_ns.dsmc.heatflux import cached_heat, validation_points
+    from imm_ns.dsmc.measurements.heat import Heat, validation_points
+    from imm_ns.dsmc.store import Store
     from imm_ns.figures.evaluate import evaluate
     from imm_ns.figures.scene import load_builtin
     check = "DSMC measurements of the coefficients themselves (docs/dsmc_transport.md, docs/dsmc_heatflux.md), " \
@@ -295,13 +296,15 @@ def transport_dsmc(cache=None):
         except MissingResultError as exc:
             missing.append(str(exc))
     z15, l15 = [], []
+    store = Store(cache)
     for p in validation_points():
-        r = cached_heat(p, folder=cache, only_cached=True)
-        if r is None:
+        o = store.load(Heat(p))
+        if o is None:
             missing.append(f"heat-flux validation point d={p.d} alpha={p.alpha:g} xi={p.xi:g} q={p.q:g}")
             continue
         for q_ in ("kappa", "mu", "eD"):
-            z15.append(r[f"z_{q_}"])
+            v = o.entry["values"][q_]
+            z15.append((v["value"] - v["theory"]) / v["error"])
             l15.append(f"{q_} d={p.d} alpha={p.alpha:g} xi={p.xi:g} q={p.q:g}")
     z16, l16, rel16 = [], [], []
     for model, zs, ls in (("imm", z15, l15), ("ihs", z16, l16)):

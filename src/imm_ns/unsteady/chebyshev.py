@@ -34,15 +34,21 @@ def panel_nodes(s_a, s_b, n):
     return s_a + (s_b - s_a) * (t + 1) / 2
 
 
-def solve_panel(s_a, s_b, n, R, F, z0):
-    """Values at the panel's nodes of the solution of dz/ds = R z - F with z(s_a) = z0.
+def solve_panel(s_a, s_b, n, R, F, z0, W=None):
+    """Values at the panel's nodes of the solution of W dz/ds = R z - F with z(s_a) = z0.
 
-    ``R`` and ``F`` are the coefficient values at :func:`panel_nodes` (arrays of n + 1).
+    ``R``, ``F`` and the row weights ``W`` (default 1) are the coefficient values at :func:`panel_nodes` (arrays
+    of n + 1). A weight W -> 0 makes the row algebraic (z = F/R), so an equation whose rate is too large for
+    float64 (R/W overflows) is still solved: pass W dz/ds = R z - F with R, F already multiplied by W.
     """
     _, D, _ = lobatto(n)
     Ds = D * (2.0 / (s_b - s_a))
-    A = Ds[1:, 1:] - np.diag(R[1:])
-    rhs = -F[1:] - Ds[1:, 0] * z0
+    if W is None:
+        A = Ds[1:, 1:] - np.diag(R[1:])
+        rhs = -F[1:] - Ds[1:, 0] * z0
+    else:
+        A = W[1:, None] * Ds[1:, 1:] - np.diag(R[1:])
+        rhs = -F[1:] - W[1:] * Ds[1:, 0] * z0
     z = np.empty(n + 1)
     z[0] = z0
     z[1:] = np.linalg.solve(A, rhs)

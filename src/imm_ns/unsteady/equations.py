@@ -15,6 +15,7 @@ from the solver's variable exactly. ``docs/unsteady.md`` derives every line.
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -45,14 +46,31 @@ class Model:
     def p(self):
         return self.q / (1 + self.q)
 
+    def pow_p(self, x):
+        r""":math:`x^{q/(1+q)}` to rounding: ``x ** p`` with p = q/(1+q) rounded has the relative error
+        :math:`|\ln x|\,\delta p`, 2.5e-14 at x = 1e100 (then (1+q) times more in xi*_s); the rounding of p is
+        added back, :math:`x^p = x^{p_{hi}}(1 + p_{lo}\ln x)`."""
+        hi, lo = _split_p(self.q)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(np.asarray(x) > 0, np.power(x, hi) * (1 + lo * np.log(np.where(np.asarray(x) > 0, x, 1.0))),
+                            0.0) if np.ndim(x) else (x**hi * (1 + lo * math.log(x)) if x > 0 else 0.0)
+
     @property
     def c(self):
         return 2 * (self.d - 1) / (self.d * (self.d + 2))
 
     @property
+    def B0(self):
+        """Rate of (4.16) at xi* -> 0: nu*_{4|0} - 2 zeta* (> 0 for every alpha, d)."""
+        return self.nu40 - 2 * self.zeta
+
+    @property
     def A0(self):
-        """Inhomogeneous term of (4.16): d lambda_1*/(d+2) + 2 zeta* - nu*_{4|0}."""
-        return self.d / (self.d + 2) * self.lam1 + 2 * self.zeta - self.nu40
+        r"""Inhomogeneous term of (4.16), :math:`d\lambda^*_1/(d+2) + 2\zeta^* - \nu^*_{4|0}`, evaluated as
+        :math:`(\nu^*_{4|0} - 2\zeta^*)\,a_{2}^{fc}` with Santos's closed free-cooling :math:`a_2^{fc}`
+        (:func:`imm.kurtosis_free_cooling`, the ratio of the two): the sum as printed is a difference of O(1)
+        terms that vanishes as :math:`(1-\alpha)^2` (at alpha = 1 - 1e-6 it keeps ~4 digits)."""
+        return self.B0 * float(imm.kurtosis_free_cooling(self.alpha, self.d))
 
     @property
     def a2_s(self):
@@ -65,26 +83,59 @@ class Model:
         return self.xi_s + self.q * self.zeta
 
 
+@functools.lru_cache(maxsize=256)
+def _split_p(q):
+    """p = q/(1+q) as hi + lo (hi the rounded value), exactly from the float q."""
+    from fractions import Fraction
+    exact = Fraction(q) / (1 + Fraction(q))
+    hi = float(exact)
+    return hi, float(exact - Fraction(hi))
+
+
+XI_S_RANGE = (1e-100, 1e100)
+"""xi*_s(theta) accepted by the unsteady solver: the steady module's bound xi*_s <= 1e100 (docs/stability.md,
+"Domain"), and 1e-100 below (reached only at alpha = 1, where xi*_s = (2 theta)^(1+q) -> 0 with theta)."""
+
+
+class SteadyPointOutOfRange(ValueError):
+    """xi*_s(theta) lies outside :data:`XI_S_RANGE` (``args``: a short reason, the bound crossed)."""
+
+
 def steady_point(zeta, q, theta):
     r"""The root :math:`\xi^*_s` of :math:`\Lambda^*(\xi) = \xi - 2\theta\xi^{q/(1+q)} - \zeta^* = 0` (Eq. 5.7).
 
-    :math:`\Lambda^*` is convex with :math:`\Lambda^*(0) < 0`, so the root is unique; Newton's method
-    from the upper bound :math:`(2\theta)^{1+q} + (1+q)\zeta^*` (Young's inequality) decreases monotonically to it.
+    :math:`\Lambda^*` is convex with :math:`\Lambda^*(0) < 0`, so the root is unique; it lies between
+    :math:`\max(\zeta^*, (2\theta)^{1+q})` and the Young bound :math:`(2\theta)^{1+q} + (1+q)\zeta^*`, from
+    which Newton's method decreases monotonically to it. Raises :class:`SteadyPointOutOfRange` (before any
+    overflow or underflow) when the root lies outside :data:`XI_S_RANGE`.
     """
+    lo_s, hi_s = XI_S_RANGE
     if theta == 0:
-        return float(zeta)
-    if q == 0:
-        return float(zeta + 2 * theta)
-    p = q / (1 + q)
-    x = (2 * theta) ** (1 + q) + (1 + q) * zeta
-    for _ in range(200):
-        f = x - 2 * theta * x**p - zeta
-        fp = 1 - 2 * theta * p * x ** (p - 1)
-        step = f / fp
-        x_new = x - step
-        if not x_new < x or x_new <= 0:
-            break
-        x = x_new
+        x = float(zeta)
+    elif q == 0:
+        x = float(zeta + 2 * theta)
+    else:
+        log_low = (1 + q) * math.log(2 * theta)            # ln (2 theta)^(1+q) <= ln xi*_s
+        if log_low > math.log(hi_s):
+            raise SteadyPointOutOfRange("above", math.exp(log_low) if log_low < 709 else math.inf)
+        if zeta == 0:
+            if log_low < math.log(lo_s):
+                raise SteadyPointOutOfRange("below", math.exp(log_low) if log_low > -745 else 0.0)
+            return float((2 * theta) ** (1 + q))
+        p = q / (1 + q)
+        hi, lo = _split_p(q)
+        x = (2 * theta) ** (1 + q) + (1 + q) * zeta
+        for _ in range(400):
+            xp = x**hi * (1 + lo * math.log(x))
+            f = x - 2 * theta * xp - zeta
+            fp = 1 - 2 * theta * p * xp / x
+            step = f / fp
+            x_new = x - step
+            if not x_new < x or x_new <= 0:
+                break
+            x = x_new
+    if not lo_s <= x <= hi_s:
+        raise SteadyPointOutOfRange("above" if x > hi_s else "below", x)
     return float(x)
 
 
@@ -93,21 +144,28 @@ def make_model(d, q, alpha, theta):
     f = lambda v: float(v)  # noqa: E731
     z = f(imm.cooling_rate(alpha, d))
     xi_s = steady_point(z, q, theta)
+    hi, lo = _split_p(q)
+    # gamma*_s = theta xi*_s^p (4.11), not (xi*_s - zeta*)/2: that difference cancels for small theta
+    # (theta = 1e-10: 6 digits lost, and with them those of da2/dtheta ~ xi*_s^p)
+    gamma_s = theta * xi_s**hi * (1 + lo * math.log(xi_s)) if theta > 0 else 0.0
     return Model(d, q, alpha, theta, z, f(imm.nu_0_2(alpha, d)), f(imm.nu_2_1(alpha, d)), f(imm.nu_4_0(alpha, d)),
-                 f(imm.lambda_1(alpha, d)), xi_s, (xi_s - z) / 2)
+                 f(imm.lambda_1(alpha, d)), xi_s, gamma_s)
 
 
 def lambda_factor(m, x, lxp1):
-    r""":math:`L(x) = \Lambda^*/(\xi^*_s x)`, without cancellation: :math:`L = 1-(1-\zeta^*/\xi^*_s)\,
-    \mathrm{expm1}(p\ln(1+x))/x`, :math:`p = q/(1+q)` (uses :math:`2\theta\xi_s^{*p} = \xi^*_s-\zeta^*`).
+    r""":math:`L(x) = \Lambda^*/(\xi^*_s x)`, without cancellation anywhere on (-1, inf):
+    :math:`L = [(1+x)^p\,\mathrm{expm1}((1-p)\ln(1+x)) + (\zeta^*/\xi^*_s)\,\mathrm{expm1}(p\ln(1+x))]/x`,
+    :math:`p = q/(1+q)` (uses :math:`2\theta\xi_s^{*p} = \xi^*_s-\zeta^*` and
+    :math:`\mathrm{expm1}(a)-\mathrm{expm1}(b) = e^b\,\mathrm{expm1}(a-b)`): both terms have the sign of x/x > 0.
+    (The earlier form 1 - (1 - zeta/xi_s) expm1(p ln(1+x))/x cancelled to 0 as x -> -1 when zeta << xi_s.)
     ``lxp1`` is ln(1+x), computed by the caller without rounding 1+x."""
     x = np.asarray(x, dtype=float)
+    lxp1 = np.asarray(lxp1, dtype=float)
     if m.p == 0:
         return np.ones_like(x)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        e = np.expm1(m.p * lxp1) / x
-    e = np.where(x == 0, m.p, e)
-    return 1 - (1 - m.zeta / m.xi_s) * e
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        e = (np.exp(m.p * lxp1) * np.expm1((1 - m.p) * lxp1) + m.zeta / m.xi_s * np.expm1(m.p * lxp1)) / x
+    return np.where(x == 0, 1 - m.p * (1 - m.zeta / m.xi_s), e)
 
 
 def state(m, x, xp1, lxp1):

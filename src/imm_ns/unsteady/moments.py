@@ -14,6 +14,8 @@ d(d+2)T^2(1+a_2)`. Along a trajectory :math:`\xi^* = \xi^*_s T^{-(1+q)}` and :ma
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from imm_ns.models import imm
@@ -50,3 +52,22 @@ def moment_trajectory(d, q, alpha, xi_s, T0, a20, t_end=400.0, num=3000):
                     atol=1e-14, t_eval=t)
     T, M4 = sol.y
     return sol.t, xi_s * T ** -(1 + q), M4 / (d * (d + 2) * T**2) - 1
+
+
+def evaluations_estimate(d, q, alpha, xi_s, T0, t_end=60.0):
+    """A priori number of right-hand-side evaluations of :func:`moment_trajectory` (DOP853, rtol 1e-12).
+
+    The explicit integrator is held to steps h <~ 5/lambda by the stiffest rate lambda: the drag and noise
+    6 gamma_b (constant) and the collisions (nu*_40 + (1+q) zeta*) T^q. While a hot start cools, T^q
+    integrates to at most ln(T0)/zeta* (dT/dt <= -zeta* T^(1+q)), never more than T0^q t_end. Calibrated
+    (``tests/test_unsteady_scene.py``) to lie above the measured count: 1250 to 6.4e5 evaluations for
+    theta = 0.5 to 100, T0 = 0.01 to 1000.
+    """
+    z, n40 = float(imm.cooling_rate(alpha, d)), float(imm.nu_4_0(alpha, d))
+    g = (xi_s - z) / 2
+    coll = n40 + (1 + q) * z
+    hot = 0.0
+    if T0 > 1:
+        cap = t_end * T0**q if q * math.log(T0) < 700 else math.inf
+        hot = min(cap, math.log(T0) / z) if z > 0 else cap
+    return 1.3 * ((6 * g + coll) * t_end + coll * hot) + 5000

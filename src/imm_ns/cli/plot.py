@@ -1,0 +1,84 @@
+"""``imm-ns plot`` and ``imm-ns list``: figure configs -> CSV -> PNG."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from imm_ns.cli.common import CACHE_HELP, check_out, main, stderr_line
+from imm_ns.errors import InputError
+
+
+def _scenes(names, config):
+    from imm_ns.figures.scene import builtin_names, load_builtin, load_scene
+    scenes = [load_scene(Path(c)) for c in config]
+    for name in names:
+        scenes += [load_builtin(n) for n in (builtin_names() if name == "all" else [name])]
+    if not scenes:
+        raise InputError("plot: name a figure (e.g. fig3), 'all', or --config FILE")
+    return scenes
+
+
+
+@main.command()
+@click.argument("names", nargs=-1)
+@click.option("--config", "config", multiple=True, type=str, help="A YAML figure config to run (repeatable).")
+@click.option("--out", "out", default="figures", show_default=True, help="Output folder.")
+@click.option("--no-png", is_flag=True, help="Write the CSV only.")
+@click.option("--no-sim", is_flag=True, help="Theory only: skip the DSMC series.")
+@click.option("--resim", is_flag=True, help="Rerun the DSMC series even if cached.")
+@click.option("--cache", "cache", default=None, help=CACHE_HELP)
+@click.option("--workers", default=None, help="Local processes for DSMC sweeps (integer >= 1) [default: all cores].")
+@click.option("--scheduler", default=None, help="Dask scheduler ADDRESS for DSMC sweeps (pip install imm-ns[dask]).")
+def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
+    """Compute figure NAMES (fig1 ... fig8, or all; imm-ns list shows them): write OUT/NAME.csv, then draw
+    OUT/NAME.png from it. DSMC points the figures ask for are read from the shipped results or the cache,
+    else run as one sweep (forecast first; Ctrl-C stops it, rerunning resumes)."""
+    from imm_ns.dsmc.store import cache_dir
+    from imm_ns.dsmc.sweep import check_scheduler, check_workers
+    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.simulated import prefetch
+    from imm_ns.figures.records import format_csv, parse_csv, write_all
+    from imm_ns.models.state import as_number
+    workers = None if workers is None else check_workers(as_number(workers, "--workers", integer=True,
+                                                                   what="an integer >= 1"))
+    check_scheduler(scheduler)
+    cache_dir(cache)                                 # an empty --cache is an error before anything runs
+    scenes = _scenes(names, config)
+    outputs = [s.output for s in scenes]
+    dup = sorted({o for o in outputs if outputs.count(o) > 1})
+    if dup:
+        raise InputError(f"plot: two configs write the same output {dup[0]!r}; give one a distinct 'output'")
+    out = check_out(out)
+    # the DSMC points of every figure first, as one sweep; then everything is computed and drawn in memory:
+    # any input error surfaces before a file is written
+    if not no_sim:
+        prefetch(scenes, cache, resim, workers, scheduler, report=stderr_line)
+    products = []
+    for scene in scenes:
+        text = format_csv(*evaluate(scene, sim="off" if no_sim else "cache", cache=cache, report=stderr_line))
+        png = None
+        if not no_png:
+            from imm_ns.figures.draw import png_bytes
+            png = png_bytes(scene, parse_csv(text)[0])        # drawn from the CSV's own numbers
+        products.append((scene, text, png))
+    files = [(out / f"{scene.output}.{ext}", data) for scene, text, png in products
+             for ext, data in (("csv", text), ("png", png)) if data is not None]
+    write_all(files)              # all written, or (disk full, permissions) none
+    for scene, text, png in products:
+        msg = f"wrote {out / (scene.output + '.csv')}"
+        if png is not None:
+            msg += f", {out / (scene.output + '.png')}"
+        if scene.simulated and no_sim:
+            msg += " (DSMC series skipped: --no-sim)"
+        click.echo(msg)
+
+
+@main.command("list")
+def list_figures():
+    """List the figure configs shipped with imm-ns."""
+    from imm_ns.figures.scene import builtin_names, load_builtin
+    for name in builtin_names():
+        click.echo(f"{name:8s} {load_builtin(name).description}")
+
+

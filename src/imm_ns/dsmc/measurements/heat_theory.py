@@ -1,0 +1,61 @@
+"""What the heat-flux estimator takes from theory (docs/dsmc_heatflux.md), in one place, so that each
+input can be measured or bounded (and every one is part of the cache key): the relaxation rate lam of
+the temperature mode and the coefficient c_B of calA in the calB equation (:func:`rates`), and the
+weights of the shape derivatives in the prepared sources (:func:`shape_weights`)."""
+from __future__ import annotations
+
+from imm_ns.dsmc.params import collision_frequency, theory
+
+
+def rates(p):
+    """(nu_s, lam, c_B) of docs/dsmc_heatflux.md: the collision frequency at T_s = 1, the relaxation rate
+    of the temperature mode and the coefficient of calA in the calB equation, from the model's own
+    steady-state formulas. IMM: lam = nu (xi* + q zeta*), c_B = nu zeta* (exact). IHS (nu ~ T^1/2):
+    zeta* depends on a2(xi*, theta), whose derivatives (Appendix B) add
+    lam += -nu (3/2) xi* zeta*'(a2) Delta and c_B += nu zeta*'(a2) n d a2/dn (a few 1e-3 relative)."""
+    from imm_ns.models.transport import coefficients
+    nu = collision_frequency(p.model, p.d, p.q, 1.0)
+    xi = theory(p)[0]
+    c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
+    zeta = float(c["zeta"][0])
+    q = p.q if p.model == "imm" else 0.5
+    lam, cb = nu * (xi + q * zeta), nu * zeta
+    if p.model == "ihs":
+        from imm_ns.models import ihs
+        a2 = float(c["a2"][0])
+        h = 1e-6
+        dz = float((ihs.cooling_rate(p.alpha, p.d, a2 + h) - ihs.cooling_rate(p.alpha, p.d, a2 - h)) / (2 * h))
+        delta, a2t, theta = float(c["Delta"][0]), float(c["a2_theta"][0]), float(c["theta"][0])
+        lam += -nu * (1 + q) * xi * dz * delta
+        cb += nu * dz * (-xi * delta - theta / (1 + q) * a2t)
+    return nu, lam, cb
+
+
+def theta_q(p):
+    """The q of theta (4.12): p.q for IMM; 1/2 for IHS, whose nu ~ T^(1/2)."""
+    return p.q if p.model == "imm" else 0.5
+
+
+def shape_weights(p, delta, delta_s):
+    """(b, h): ln xi* offset h = -(1+q) delta of the captured population h1 (the normal solution at
+    T = e^delta rescaled to T = 1), and b of n dg/dn - g = -(1 - b) X - b Y (from (4.29.1) with
+    d/dxi*_s = d/dxi* + theta_s'(xi*_s) d/dtheta along the steady states): b = theta_s / ((1+q) xi*_s theta_s').
+    X = xi* dg/dxi* (fixed theta) ~ (h1 - g0) / h (first order, one-sided: bias O(delta), measured in
+    docs/dsmc_heatflux.md); Y = xi*_s dg/dxi*_s ~ (s+ - s-) / (2 delta_s) (steady states)."""
+    from imm_ns.models.transport import coefficients
+    q1 = 1 + theta_q(p)
+    xi = theory(p)[0]
+    e = 1e-4 * xi
+
+    def th(x):
+        return float(coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=x)["theta"][0])
+    dth = (th(xi + e) - th(xi - e)) / (2 * e)
+    return th(xi) / (q1 * xi * dth), -q1 * delta
+
+
+def theory_values(p):
+    """(kappa*_s, mu*_s, e_D*) of the package's formulas at the parameters (IHS: the derived variant)."""
+    from imm_ns.models.transport import coefficients
+    xi = theory(p)[0]
+    c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
+    return float(c["kappa"][0]), float(c["mu"][0]), float(c["eD"][0])
