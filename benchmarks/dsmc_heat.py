@@ -23,7 +23,7 @@ def _row(o):
 
 def validate(folder, workers, resim=False):
     """The 14 validation points as one sweep of the run driver (resumable, Ctrl-C safe, stored)."""
-    from imm_ns.dsmc.estimate import z_rule
+    from imm_ns.dsmc.estimate import z_rule, z_rule_words
     from imm_ns.dsmc.measurements import Heat
     from imm_ns.dsmc.measurements.heat import validation_points
     from imm_ns.dsmc.sweep import run_points
@@ -41,7 +41,7 @@ def validate(folder, workers, resim=False):
               f"{o.entry['wall_s']:6.1f}")
     zs = np.array(zs)
     print(f"{len(pts)} points, {len(zs)} coefficients: max |z| = {np.max(np.abs(zs)):.2f}, mean z^2 = "
-          f"{np.mean(zs**2):.2f}, sum z^2 = {np.sum(zs**2):.1f}; rule (every |z| < 3, mean z^2 < 2.2): "
+          f"{np.mean(zs**2):.2f}, sum z^2 = {np.sum(zs**2):.1f}; rule ({z_rule_words(len(zs))}): "
           f"{'holds' if z_rule(zs) else 'FAILS'}")
     return z_rule(zs)
 

@@ -84,7 +84,8 @@ def test_plot_below_threshold_writes_nothing_even_beside_good_figures(tmp_path):
 def test_interrupted_write_leaves_nothing(tmp_path, monkeypatch):
     def boom(src, dst):
         raise KeyboardInterrupt
-    monkeypatch.setattr(records.os, "replace", boom)
+    from imm_ns import files
+    monkeypatch.setattr(files.os, "replace", boom)
     with pytest.raises(KeyboardInterrupt):
         records.write_csv(tmp_path / "x.csv", {"alpha": np.array([0.5])}, {"figure": "x"})
     assert list(tmp_path.iterdir()) == []
@@ -232,3 +233,12 @@ def test_past_a_pole_warns():
         c = coefficients("imm", [0.0, 0.3], d=2, q=2.0, beta=0.0, xi="threshold")
     assert np.all(c["kappa"] < 0)                       # the formula's value, flagged
     assert any("past a pole" in str(x.message) for x in w)
+
+
+def test_errata_command_lists_the_errata_and_their_impact():
+    """`imm-ns errata` crashed on the unsteady figures (USeries has no model; issue 17 item 1): it lists the
+    four errata and their impact on Figs. 1-6 and says why Figs. 7-8 have none."""
+    r = run("errata")
+    assert r.exit_code == 0, r.output
+    assert all(f"E{k} (" in r.output for k in range(1, 5)) and "| fig2 | E1 |" in r.output
+    assert "Figs. 7-8 (unsteady states) solve the derived equations only" in r.output

@@ -368,3 +368,17 @@ def test_simulate_rejects_bad_samples_and_marks_cached_results(tmp_path):
     assert json.loads(again.stdout)["cached"] is True and f"read from the cache at {tmp_path}" in again.stderr
     r = CliRunner().invoke(main, ["simulate", "--xi", "0.01", "--cache", str(tmp_path)])
     assert r.exit_code == 2 and "allowed: xi*_s >=" in r.stderr
+
+
+def test_the_z_rule_has_a_one_percent_false_alarm_at_any_size():
+    """The validations' rule scales with the number of values (a fixed |z| < 3 fails 11 % of the time for
+    42 values of a perfect simulator): about 1 % false alarms at n = 9 and 42, and it does fail a 3-sigma
+    bias of one value in nine or a 30 % miscalibration of 42 error bars most of the time."""
+    from imm_ns.dsmc.estimate import z_rule
+    rng = np.random.default_rng(2)
+    for n in (9, 42):
+        alarms = np.mean([not z_rule(rng.standard_normal(n)) for _ in range(3000)])
+        assert 0.004 < alarms < 0.02, (n, alarms)
+    biased = np.mean([not z_rule(rng.standard_normal(9) + np.r_[4.5, np.zeros(8)]) for _ in range(1000)])
+    wide = np.mean([not z_rule(1.3 * rng.standard_normal(42)) for _ in range(1000)])
+    assert biased > 0.5 and wide > 0.5, (biased, wide)

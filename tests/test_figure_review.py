@@ -130,29 +130,23 @@ def clipped(ax):
     return [t.get_text() for t in ax.texts if t.get_gid() == "clipped DSMC point"]
 
 
-def test_fig6b_keeps_a_useful_range_and_shows_the_off_scale_point():
-    """Fig. 6(b): the IHS alpha = 0.8 point (-0.011 +- 0.008) doubled the axis. The range now fits the
-    curves and the other points; that point is drawn at the lower edge with its value, and the panel says
-    why its error is large; with a range that holds it, it is an ordinary symbol again."""
+def test_an_off_scale_dsmc_point_is_drawn_on_the_edge_with_its_value():
+    """A DSMC point outside a panel's ylim (the old Fig. 6(b) IHS alpha = 0.8 point, -0.011 +- 0.008, doubled the
+    axis) is drawn at the edge with its value written out; with a range that holds it, it is an ordinary
+    symbol again. The shipped Fig. 6 has no such point: every DSMC value lies inside its panel."""
     cols = read_csv(GOLDEN / "fig6.csv")[0]
     fig, scene = drawn("fig6", cols)
-    ax = fig.axes[1]
-    lo, hi = ax.get_ylim()
-    assert -0.01 < lo < -0.005 and hi - lo < 0.035
-    y, e = cols["eD_dsmc_ihs_d3"], cols["eD_dsmc_ihs_d3_err"]
+    for ax in fig.axes[:2]:
+        assert clipped(ax) == []
     k = int(np.flatnonzero(np.isclose(cols["alpha"], 0.8))[0])
-    assert y[k] < lo
-    assert clipped(ax) == [f"{y[k]:.3f} $\\pm$ {e[k]:.3f}".replace("-", "\u2212")] == ["\u22120.011 $\\pm$ 0.008"]
-    notes = [t.get_text() for t in ax.texts if "tail" in t.get_text()]
-    assert notes and r"\alpha=0.8" in notes[0] and r"\langle v^4\rangle_D" in notes[0]
-    # every finite DSMC value of the panel is either inside the range or written out
-    for m in scene.simulated:
-        v = cols[f"eD_dsmc_{m.model}_d3"]
-        assert np.sum(np.isfinite(v) & ((v < lo) | (v > hi))) == len(clipped(ax)) * (m.model == "ihs")
-    assert "tail" in scene.description and "-0.011 +- 0.008" in scene.description
-    # both ways: a range that holds the point draws it as an ordinary symbol, no clipped marker
-    wide = load_builtin("fig6")
-    wide = dataclasses.replace(wide, panels=(wide.panels[0], dataclasses.replace(wide.panels[1], ylim=(-0.025, 0.025))))
+    cols = {c: v.copy() for c, v in cols.items()}
+    cols["eD_dsmc_ihs_d3"][k], cols["eD_dsmc_ihs_d3_err"][k] = -0.011, 0.008
+    narrow = load_builtin("fig6")
+    narrow = dataclasses.replace(narrow, panels=(narrow.panels[0],
+                                                 dataclasses.replace(narrow.panels[1], ylim=(-0.008, 0.0225))))
+    fig, _ = drawn("fig6", cols, narrow)
+    assert clipped(fig.axes[1]) == ["\u22120.011 $\\pm$ 0.008"]
+    wide = dataclasses.replace(narrow, panels=(narrow.panels[0], dataclasses.replace(narrow.panels[1], ylim=(-0.025, 0.025))))
     fig, _ = drawn("fig6", cols, wide)
     assert clipped(fig.axes[1]) == []
 

@@ -9,9 +9,21 @@ from imm_ns.cli.common import CACHE_HELP, check_out, main, stderr_line
 from imm_ns.errors import InputError
 
 
-def _scenes(names, config):
+def _config(c):
+    """A --config value: a YAML file, or the name of a shipped config (fig3)."""
     from imm_ns.figures.scene import builtin_names, load_builtin, load_scene
-    scenes = [load_scene(Path(c)) for c in config]
+    path = Path(c)
+    if path.is_file():
+        return load_scene(path)
+    if c in builtin_names():
+        return load_builtin(c)
+    raise InputError(f"--config: no such file: {c}; allowed: a YAML file, or a shipped config "
+                     f"({', '.join(builtin_names())}: imm-ns config NAME prints one to copy)")
+
+
+def _scenes(names, config):
+    from imm_ns.figures.scene import builtin_names, load_builtin
+    scenes = [_config(c) for c in config]
     for name in names:
         scenes += [load_builtin(n) for n in (builtin_names() if name == "all" else [name])]
     if not scenes:
@@ -76,9 +88,18 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
 
 @main.command("list")
 def list_figures():
-    """List the figure configs shipped with imm-ns."""
-    from imm_ns.figures.scene import builtin_names, load_builtin
+    """List the figure configs shipped with imm-ns, with their files."""
+    from imm_ns.figures.scene import builtin_names, find_config, load_builtin
     for name in builtin_names():
-        click.echo(f"{name:8s} {load_builtin(name).description}")
+        click.echo(f"{name:8s} {load_builtin(name).description}\n         {find_config(name)}")
+    click.echo("Copy one to change it: imm-ns config fig3 > my.yaml; then imm-ns plot --config my.yaml")
+
+
+@main.command("config")
+@click.argument("name")
+def config_text(name):
+    """Print the shipped config NAME (e.g. fig3), to copy and change: imm-ns config fig3 > my.yaml."""
+    from imm_ns.figures.scene import find_config
+    click.echo(find_config(name).read_text(encoding="utf-8"), nl=False)
 
 

@@ -1,11 +1,11 @@
 # Fig. 1 of Chamorro, Garzó & Vega Reyes: steady fourth cumulant a2,s vs alpha, d = 3, xi*_s = 0.62.
 # IMM: Eq. (3.13) (exact); IHS: Eq. (b7) (first Sonine). a2,s does not depend on beta (any beta > 0).
 figure: fig1
-description: "a2,s vs alpha, d = 3, xi*_s = 0.62: IMM (3.13) solid, IHS (b7) dashed"
+description: "a2,s vs alpha, d = 3, xi*_s = <xi>: IMM (3.13) solid, IHS (b7) dashed"
 params: {q: 0.5, beta: 0.5, xi: 0.62}
 alpha: {start: 0.0, stop: 1.0, num: 201}
 panels:
-  - {d: 3, label: "$d=3$, $\\xi^*_\\mathrm{s}=0.62$"}
+  - {d: 3, label: "$d=<d>$, $\\xi^*_\\mathrm{s}=<xi>$"}
 series:
   - {model: imm, quantity: a2, label: "IMM, Eq. (3.13)", style: {color: k, linestyle: "-"}}
   - {model: ihs, quantity: a2, label: "IHS, Eq. (b7)", style: {color: k, linestyle: "--"}}

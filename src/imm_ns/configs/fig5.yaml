@@ -1,7 +1,7 @@
 # Fig. 5 of Chamorro, Garzó & Vega Reyes: reduced coefficient mu vs alpha, beta = 1/2, xi*_s = 1, q = 1/2.
 # IMM: Eqs. (5.14)-(5.19) (solid); IHS: Appendix B, Eqs. (b1)-(b12) (dashed).
 figure: fig5
-description: "mu vs alpha, beta = 1/2, xi*_s = 1, q = 1/2, d = 2 and 3: IMM solid, IHS dashed"
+description: "mu vs alpha, beta = <beta>, xi*_s = <xi>, q = <q>, d = 2 and 3: IMM solid, IHS dashed"
 params: {q: 0.5, beta: 0.5, xi: 1.0}
 alpha: {start: 0.0, stop: 1.0, num: 201}
 panels:

@@ -111,7 +111,28 @@ def jackknife(estimator, R, full=None):
     return full, np.sqrt((R - 1) / R * np.sum((jk - jk.mean(0)) ** 2, axis=0))
 
 
-def z_rule(z):
-    """The calibrated rule of the validations (claims C13, C15): every |z| < 3 and mean z^2 < 2.2."""
+FALSE_ALARM = 0.01
+
+
+def z_limits(n, p=FALSE_ALARM):
+    """(largest |z|, largest mean z^2) that n independent standard normal z's exceed with probability p/2
+    each (so that a perfect simulator fails the rule with probability about p): max|z| from the maximum of
+    n |N(0, 1)| (per value p/(4n), two-sided), mean z^2 from the chi^2_n quantile at p/2. n = 9: 3.45, 2.62;
+    n = 12: 3.53, 2.36 (the earlier fixed rule, every |z| < 3 and mean z^2 < 2.2, was close to this at
+    n = 12 but fails 11 % of the time for 42 perfect values); n = 42: 3.85, 1.65; n = 50: 3.89, 1.59.
+    Measured over 4000 draws: 0.9 % (n = 9) and 1.05 % (n = 42) false alarms."""
+    from scipy.stats import chi2, norm
+    return float(norm.isf(p / (4 * n))), float(chi2.isf(p / 2, n) / n)
+
+
+def z_rule(z, p=FALSE_ALARM):
+    """The calibrated rule of every DSMC validation (claims C13, C15, C16): max |z| and mean z^2 below
+    :func:`z_limits` of their number (false alarm about 1 % for a simulator that agrees with the theory)."""
     z = np.asarray(z, float)
-    return bool(np.all(np.abs(z) < 3) and np.mean(z**2) < 2.2)
+    zmax, msq = z_limits(len(z), p)
+    return bool(len(z) and np.all(np.abs(z) < zmax) and np.mean(z**2) < msq)
+
+
+def z_rule_words(n):
+    zmax, msq = z_limits(n)
+    return f"every |z| < {zmax:.2f} and mean z^2 < {msq:.2f} (n = {n}: a 1 % false alarm for a correct theory)"

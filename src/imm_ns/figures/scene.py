@@ -363,6 +363,29 @@ def _inset(raw, where, n_series):
     return Inset(idx[0], idx[1], b, _label(raw.get("label", ""), f"{where}.label"))
 
 
+PLACEHOLDER = re.compile(r"<(xi|beta|q|d)>")
+STATED_XI = re.compile(r"xi(?:\^?\*)?(?:_\\mathrm\{s\}|_\{s\}|_s)?\$?\s*=\s*\$?([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)")
+
+
+def _shown_value(v):
+    return v if isinstance(v, str) else f"{v:g}"
+
+
+def fill_labels(text, values, where):
+    """A label or description with its placeholders ``<xi>``, ``<beta>``, ``<q>``, ``<d>`` replaced by the
+    scene's (or panel's) values, so that a copied config with another xi*_s says so; a value stated
+    literally that contradicts the parameters (e.g. "xi*_s = 0.62" with xi: 1) is warned about."""
+    import warnings
+    out = PLACEHOLDER.sub(lambda m: _shown_value(values[m.group(1)]) if m.group(1) in values else m.group(0), text)
+    xi = values.get("xi")
+    for m in STATED_XI.finditer(out):
+        stated = float(m.group(1))
+        if isinstance(xi, (int, float)) and not math.isclose(stated, xi, rel_tol=1e-9):
+            warnings.warn(f"{where} says xi*_s = {m.group(1)}, but the config's xi is {xi:g}: write <xi> to have it "
+                          "follow the parameters", stacklevel=2)
+    return out
+
+
 def parse_scene(data, source="<config>"):
     """Build a :class:`Scene` from the mapping ``data`` (a loaded YAML document); ``kind: unsteady``
     (figures against xi*/xi*_s at fixed theta) builds an :class:`imm_ns.figures.unsteady_scene.UnsteadyScene`."""
@@ -402,7 +425,8 @@ def parse_scene(data, source="<config>"):
         if "d" not in raw:
             raise InputError(f"{where}: missing key 'd'")
         d = check_params(raw["d"], 0.5, 0.5, 1.0, where=where).d
-        panels.append(Panel(d=d, label=_label(raw.get("label", ""), f"{where}.label"),
+        panels.append(Panel(d=d, label=fill_labels(_label(raw.get("label", ""), f"{where}.label"), {**params, "d": d},
+                                                   f"{where}.label"),
                             ylim=_pair(raw["ylim"], f"{where}.ylim", kind="ylim") if "ylim" in raw else None,
                             label_at=_pair(raw["label_at"], f"{where}.label_at", kind="position")
                             if "label_at" in raw else (0.05, 0.06),
@@ -431,7 +455,8 @@ def parse_scene(data, source="<config>"):
                   xlim=_pair(axes["xlim"], f"{w}: axes.xlim", kind="xlim") if "xlim" in axes else (0.0, 1.0),
                   legend=legend,
                   figsize=figsize, output=output,
-                  description=_str(data.get("description", ""), f"{w}: description", most=MAX_DESCRIPTION))
+                  description=fill_labels(_str(data.get("description", ""), f"{w}: description", most=MAX_DESCRIPTION),
+                                          params, f"{w}: description"))
     for k, sim in enumerate(simulated):
         n = sim.particles or 100_000
         d = max(p.d for p in panels)

@@ -232,14 +232,16 @@ def dsmc_agreement(cache=None):
     """Fig. 1 text: the DSMC data agree with (3.13) for IMM and with (b7) for IHS, even at small alpha.
 
     Judged against the error bars: C13 for IMM, where (3.13) is exact, so z = (DSMC - theory)/error is
-    standard normal (the CI test's rule: every |z| < 3 and mean z^2 < 2.2; "|z| < 2 at every point"
-    would fail 35 % of the time over 9 points for a perfect simulator); C14 for IHS, where (b7) is the
-    first Sonine approximation: agreement means the same rule, so a resolved difference is a finding.
+    standard normal (the rule of every validation, ``dsmc.estimate.z_rule``: max |z| and mean z^2 below
+    their 1 % false-alarm limits for the number of values; "|z| < 2 at every point" would fail 35 % of the
+    time over 9 points for a perfect simulator); C14 for IHS, where (b7) is the first Sonine approximation:
+    agreement means the same rule, so a resolved difference is a finding.
     """
+    from imm_ns.dsmc.estimate import z_rule, z_rule_words
     from imm_ns.figures.evaluate import evaluate
     from imm_ns.figures.scene import load_builtin
     where, check = "Sec. III, Fig. 1 text", "Fig. 1's DSMC (N = 10^5, error ~5e-5), judged by its error bars: " \
-                                          "every |z| < 3 and mean z^2 < 2.2, z = (DSMC - theory)/error"
+                                          f"{z_rule_words(9)}, z = (DSMC - theory)/error"
     sentences = {"imm": "the simulation data show excellent agreement with (3.13) for IMM, even for quite small alpha",
                  "ihs": "the simulation data show excellent agreement with the first Sonine (b7) for IHS, even for "
                         "quite small alpha"}
@@ -255,7 +257,7 @@ def dsmc_agreement(cache=None):
         k = np.isfinite(y)
         z = (y[k] - th[k]) / e[k]
         worst = int(np.argmax(np.abs(z)))
-        ok = bool(np.all(np.abs(z) < 3) and np.mean(z**2) < 2.2)
+        ok = z_rule(z)
         evidence = (f"{int(k.sum())} points; worst z = {z[worst]:+.2f} at alpha = {a[k][worst]:g} (DSMC - theory = "
                     f"{y[k][worst] - th[k][worst]:+.2e} +- {e[k][worst]:.1e}); mean z^2 = {np.mean(z**2):.2f}; "
                     f"points beyond 3 sigma: {', '.join(f'{x:g}' for x in a[k][np.abs(z) >= 3]) or 'none'}")
@@ -267,9 +269,12 @@ def dsmc_agreement(cache=None):
 
 
 def _z_summary(z, labels):
+    from imm_ns.dsmc.estimate import z_limits
     z = np.asarray(z, float)
     w = int(np.argmax(np.abs(z)))
-    return (f"{len(z)} values; worst z = {z[w]:+.2f} ({labels[w]}); mean z^2 = {np.mean(z**2):.2f}; beyond 3 sigma: "
+    zmax, msq = z_limits(len(z))
+    return (f"{len(z)} values; worst z = {z[w]:+.2f} ({labels[w]}); mean z^2 = {np.mean(z**2):.2f} (limits for "
+            f"{len(z)} values: |z| < {zmax:.2f}, mean z^2 < {msq:.2f}); beyond 3 sigma: "
             f"{', '.join(lab for lab, x in zip(labels, z) if abs(x) >= 3) or 'none'}")
 
 
@@ -284,8 +289,10 @@ def transport_dsmc(cache=None):
     from imm_ns.dsmc.store import Store
     from imm_ns.figures.evaluate import evaluate
     from imm_ns.figures.scene import load_builtin
+    from imm_ns.dsmc.estimate import z_rule
     check = "DSMC measurements of the coefficients themselves (docs/dsmc_transport.md, docs/dsmc_heatflux.md), " \
-            "judged by their replica-calibrated error bars: every |z| < 3 and mean z^2 < 2.2"
+            "judged by their replica-calibrated error bars: max |z| and mean z^2 below their 1 % false-alarm " \
+            "limits for the number of values (dsmc.estimate.z_limits)"
     s15 = "the exact forms of eta*_s, kappa*_s, mu*_s and e_D* of driven IMM, Eqs. (5.14)-(5.17)"
     s16 = ("the IHS coefficients eta*_s, kappa*_s, mu*_s, e_D* of Appendix B (first Sonine approximation), "
            "Eqs. (b1)-(b3), (b11)")
@@ -331,7 +338,7 @@ def transport_dsmc(cache=None):
                              "not checked: " + "; ".join(missing[:3]), None))
             continue
         ev = _z_summary(zs, ls)
-        ok = bool(np.all(np.abs(zs) < 3) and np.mean(np.square(zs)) < 2.2)
+        ok = z_rule(zs)
         if cid == "C16" and rel16:
             big = max(rel16)
             ev += f"; largest relative difference {100 * big[0]:.1f} % ({big[1]})"

@@ -11,18 +11,22 @@ from imm_ns.models.variants import ERRATA
 
 
 def errata_impact():
-    """Rows (figure, erratum, column, max |change|, max relative change, alpha of the latter)."""
+    """Rows (figure, erratum, column, max |change|, max relative change, alpha of the latter). Theory only
+    (the DSMC symbols do not depend on a printed form); the unsteady figures (``kind: unsteady``, Figs. 7-8)
+    solve the derived equations (4.16), (5.4)-(5.10) and have no printed variant, so they are left out."""
     rows = []
     for name in builtin_names():
         scene = load_builtin(name)
-        base, _ = evaluate(scene)
+        if getattr(scene, "kind", "alpha") != "alpha":
+            continue
+        base, _ = evaluate(scene, sim="off")
         for eid, (model, _text) in ERRATA.items():
             if not any(s.model == model for s in scene.series):
                 continue
             series = tuple(dataclasses.replace(s, variant=frozenset({eid})) if s.model == model else s
                            for s in scene.series)
             alt_scene = dataclasses.replace(scene, series=series)
-            alt, _ = evaluate(alt_scene)
+            alt, _ = evaluate(alt_scene, sim="off")
             for (col, _i, j), (alt_col, _, _) in zip(scene.columns(), alt_scene.columns()):
                 if scene.series[j].model != model:
                     continue
@@ -42,4 +46,6 @@ def impact_markdown():
         if rmax < 1e-12:          # no effect on this figure (beyond rounding)
             continue
         lines.append(f"| {name} | {eid} | `{col}` | {dmax:.3g} | {rmax:.3g} | {at:.3g} |")
+    lines.append("")
+    lines.append("Figs. 7-8 (unsteady states) solve the derived equations only: no erratum applies to them.")
     return "\n".join(lines) + "\n"
