@@ -242,3 +242,17 @@ def test_errata_command_lists_the_errata_and_their_impact():
     assert r.exit_code == 0, r.output
     assert all(f"E{k} (" in r.output for k in range(1, 5)) and "| fig2 | E1 |" in r.output
     assert "Figs. 7-8 (unsteady states) solve the derived equations only" in r.output
+
+
+def test_table_writes_alpha_as_given_and_no_negative_zero():
+    """Issue 17 item 8: the alpha grid 0:1:11 is 0, 0.1, ..., 1 exactly as decimals (linspace gave
+    0.30000000000000004), and an unsteady row at alpha = 1 prints no -0."""
+    import csv
+    import io
+    rows = list(csv.DictReader(io.StringIO(run("table", "--d", "2", "--format", "csv").output)))
+    assert [r["alpha"] for r in rows if r["model"] == "imm"] == ["0.0", "0.1", "0.2", "0.3", "0.4", "0.5", "0.6", "0.7",
+                                                                  "0.8", "0.9", "1.0"]
+    out = run("table", "--model", "imm", "--d", "3", "--alpha", "1", "--theta", "0.5", "--xi", "0.5,2", "--format",
+              "csv").output
+    fields = [f for line in out.splitlines() if not line.startswith("#") for f in line.split(",")]
+    assert fields and "-0" not in fields and "-0.0" not in fields, out

@@ -29,9 +29,9 @@ DEFAULT_N = {"a2": 20_000, "eta": 10_000, "kappa": 100_000, "mu": 100_000, "eD":
               "needs --xi threshold).")
 @click.option("--q", default="0.5", show_default=True, help="IMM collision-frequency exponent, 0 to 4 (IHS: 1/2).")
 @click.option("--quantity", default="a2", show_default=True, help="a2 (steady state); eta (shear viscosity by "
-              "uniform shear flow at a* = 0.1, 0.15, 0.2 extrapolated to 0; docs/dsmc_transport.md); kappa, mu or "
+              "uniform shear flow at a* = 0.1, 0.15, 0.2 extrapolated to 0; imm-ns docs dsmc_transport); kappa, mu or "
               "eD (one heat-flux run gives all three: relaxation of prepared Chapman-Enskog states, "
-              "docs/dsmc_heatflux.md).")
+              "imm-ns docs dsmc_heatflux).")
 @click.option("--accuracy", default=None, help="Target absolute standard error (1 sigma) of the --quantity: run "
               "until it is reached (not with --samples or --replicas).")
 @click.option("--samples", default=None, help=f"a2, eta: samples per run, relaxation included (one per about two "
@@ -104,7 +104,7 @@ def simulate(model, d, alpha, xi, beta, q, quantity, accuracy, samples, replicas
         expected = _forecast(m, say)
         if kind == "heat" and params.particles < 100_000:
             say(f"imm-ns: warning: N = {params.particles} < 100000: the kappa, mu, eD error bars are calibrated at "
-                "N = 1e5 (at N = 2e4 the spread of independent runs was 1.9 error bars; docs/dsmc_heatflux.md)")
+                "N = 1e5 (at N = 2e4 the spread of independent runs was 1.9 error bars; imm-ns docs dsmc_heatflux)")
         from imm_ns.dsmc import driver
         from imm_ns.dsmc.sweep import graceful_interrupt
         with graceful_interrupt():

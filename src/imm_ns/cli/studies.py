@@ -77,3 +77,22 @@ def accuracy(quick, out, replot):
     click.echo(f"wrote {', '.join(str(Path(out) / f) for f in study.OUTPUTS)}")
 
 
+
+
+@main.command("docs")
+@click.argument("name", required=False)
+def docs(name):
+    """The documentation shipped with imm-ns (derivations, validations, errata, domains): without NAME a list,
+    with NAME (e.g. stability, dsmc_heatflux) the text."""
+    folder = Path(__file__).resolve().parents[1] / "docs"
+    names = sorted(p.stem for p in folder.glob("*.md"))
+    if name is None:
+        for n in names:
+            first = next((ln.lstrip("# ").strip() for ln in (folder / f"{n}.md").read_text(encoding="utf-8").splitlines()
+                          if ln.startswith("#")), "")
+            click.echo(f"{n:24s} {first}")
+        return
+    stem = name[:-3] if name.endswith(".md") else name
+    if stem not in names:
+        raise InputError(f"docs: no document {name!r}; allowed: {', '.join(names)}")
+    click.echo((folder / f"{stem}.md").read_text(encoding="utf-8"), nl=False)

@@ -17,7 +17,7 @@ from imm_ns.errors import InputError
 @click.option("--variant", "variant", default="derived", show_default=True, help="derived, printed, or errata ids (E1,E3).")
 @click.option("--format", "fmt", default="text", show_default=True, help="text, csv or json.")
 @click.option("--theta", "theta", default=None, help="Unsteady IMM at fixed theta (Eq. 4.12): one --alpha, --xi "
-              "a list of xi* (may include xi_s) or START:STOP:NUM (docs/unsteady.md).")
+              "a list of xi* (may include xi_s) or START:STOP:NUM (imm-ns docs unsteady).")
 @click.pass_context
 def table(ctx, d, alpha, xi, beta, q, model, variant, fmt, theta):
     """Every coefficient of both models on an alpha grid (defaults: the parameters of Figs. 3-6)."""

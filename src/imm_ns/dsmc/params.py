@@ -65,17 +65,19 @@ def check_sim_params(p, where=None):
     check_model(p.model, at("model"))
     if not isinstance(p.d, int) or isinstance(p.d, bool) or not 2 <= p.d <= MAX_D:
         raise InputError(f"{at('d')}: the DSMC runs 2 <= d <= {MAX_D} (its compiled loops unroll over d); "
-                         f"got {_shown(p.d)}")
+                         f"got {_shown(p.d)}; allowed: integers 2 to {MAX_D}")
     if not 0 <= p.alpha <= 1:
-        raise InputError(f"{at('alpha')}: alpha must lie in [0, 1], got {p.alpha:g}")
+        raise InputError(f"{at('alpha')}: alpha must lie in [0, 1], got {p.alpha:g}; allowed: 0 <= alpha <= 1")
     if not MIN_PARTICLES <= p.particles <= MAX_PARTICLES:
         raise InputError(f"{at('particles')}: expected an integer in [{MIN_PARTICLES}, {MAX_PARTICLES:.0e}] (fewer "
-                         f"particles bias a2 by about -0.2/N; more do not fit in memory), got {_shown(p.particles)}")
+                         f"particles bias a2 by about -0.2/N; more do not fit in memory), got {_shown(p.particles)}; allowed: "
+                         f"{MIN_PARTICLES} to {MAX_PARTICLES:.0e}")
     if p.particles * (p.d + 1) > MAX_STATE_NUMBERS:
         raise InputError(f"{at('particles')}: N (d + 1) = {p.particles * (p.d + 1):.3g} numbers exceed "
                          f"{MAX_STATE_NUMBERS:.0e} (800 MB of particle state); allowed: fewer particles or a smaller d")
     if not isinstance(p.seed, int) or not 0 <= p.seed <= MAX_SEED:
-        raise InputError(f"{at('seed')}: expected an integer in [0, 2**63 - 1], got {_shown(p.seed)}")
+        raise InputError(f"{at('seed')}: expected an integer in [0, 2**63 - 1], got {_shown(p.seed)}; allowed: 0 to "
+                         f"9223372036854775807")
     if p.scheme not in SCHEMES:
         raise InputError(f"{at('scheme')}: unknown scheme {p.scheme!r}; allowed: {', '.join(SCHEMES)}")
     if p.scheme == "split":
@@ -84,16 +86,18 @@ def check_sim_params(p, where=None):
                              f"{DT_RANGE[1]:g}, units of 1/nu_s)")
         if not DT_RANGE[0] <= p.dt <= DT_RANGE[1]:
             raise InputError(f"{at('dt')}: expected a time step in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] (units of "
-                             f"1/nu_s), got {p.dt:g}")
+                             f"1/nu_s), got {p.dt:g}; allowed: {DT_RANGE[0]:g} to {DT_RANGE[1]:g}")
     elif p.dt is not None:
         raise InputError(f"{at('dt')}: a time step is used by the split scheme only; allowed: --dt with "
                          f"--scheme split, or no --dt")
     if p.beta < 0:
-        raise InputError(f"{at('beta')}: expected a number >= 0, got {p.beta:g}")
+        raise InputError(f"{at('beta')}: expected a number >= 0, got {p.beta:g}; allowed: beta >= 0")
     if not 0 <= p.q <= MAX_Q:
-        raise InputError(f"{at('q')}: expected a number in [0, {MAX_Q:g}] for the DSMC, got {p.q:g}")
+        raise InputError(f"{at('q')}: expected a number in [0, {MAX_Q:g}] for the DSMC, got {p.q:g}; allowed: 0 <= q <= "
+                         f"{MAX_Q:g} (nu ~ T^q of the fluctuating temperature overflows beyond)")
     if p.model == "ihs" and p.q != 0.5:
-        raise InputError(f"{at('q')}: inelastic hard spheres have q = 1/2 fixed, got {p.q:g}")
+        raise InputError(f"{at('q')}: inelastic hard spheres have q = 1/2 fixed, got {p.q:g}; allowed: q = 0.5 (or omit it) "
+                         f"with --model ihs")
     if p.xi != THRESHOLD and p.beta == 0:
         raise InputError(f"{at('beta')}: beta = 0 (the stochastic thermostat, no drag) fixes xi*_s = zeta*_s; allowed: "
                          f"{'--xi threshold with --beta 0' if where is None else 'xi: threshold with beta: 0'}, "

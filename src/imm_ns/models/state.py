@@ -24,7 +24,7 @@ Q_MAX = 100.0
 XI_MAX = 1e100
 """Largest reduced noise strength xi*_s accepted. Results scale as xi*_s^-2 (Delta, mu*, e*_D) to
 xi*_s (theta) and intermediates reach xi*_s^2 (gamma* xi* in (5.16)-(5.17)), so inside the domain
-every number stays between about 1e-250 and 1e200, far inside float64 (docs/stability.md, "Domain");
+every number stays between about 1e-250 and 1e200, far inside float64 (imm-ns docs stability, "Domain");
 beyond xi*_s ~ 1e154 the formulas overflow."""
 
 
@@ -78,28 +78,29 @@ def check_params(d=3, q=0.5, beta=0.5, xi=1.0, where=""):
     p = "--" if where == "--" else (f"{where}: " if where else "")
     d = as_number(d, f"{p}d", integer=True, what="an integer >= 2")
     if d < 2:
-        raise InputError(f"{p}d: expected an integer >= 2, got {d}")
+        raise InputError(f"{p}d: expected an integer >= 2, got {_shown(d)}; allowed: integers 2 <= d <= {D_MAX}")
     if d > D_MAX:
-        raise InputError(f"{p}d: {d} is outside the domain (docs/stability.md); allowed: integers 2 <= d <= {D_MAX}")
+        raise InputError(f"{p}d: {_shown(d)} is outside the domain (imm-ns docs stability); allowed: integers 2 <= d <= {D_MAX}")
     q = as_number(q, f"{p}q")
     if q < 0:
-        raise InputError(f"{p}q: expected a number >= 0, got {q}")
+        raise InputError(f"{p}q: expected a number >= 0, got {q}; allowed: 0 <= q <= {Q_MAX:g}")
     if q > Q_MAX:
-        raise InputError(f"{p}q: {q:g} is outside the domain (docs/stability.md); allowed: 0 <= q <= {Q_MAX:g}")
+        raise InputError(f"{p}q: {q:g} is outside the domain (imm-ns docs stability); allowed: 0 <= q <= {Q_MAX:g}")
     beta = as_number(beta, f"{p}beta")
     if beta < 0:
-        raise InputError(f"{p}beta: expected a number >= 0, got {beta}")
+        raise InputError(f"{p}beta: expected a number >= 0, got {beta}; allowed: beta >= 0")
     if isinstance(xi, str) and xi.strip() == THRESHOLD:
         xi = THRESHOLD
     else:
         xi = as_number(xi, f"{p}xi")
         if xi < 0:
-            raise InputError(f"{p}xi: expected a number >= 0 or 'threshold', got {xi}")
+            raise InputError(f"{p}xi: expected a number >= 0 or 'threshold', got {xi}; allowed: 'threshold' or zeta*_s <= xi <= {XI_MAX:g}")
         if xi > XI_MAX:
-            raise InputError(f"{p}xi: xi*_s = {xi:g} is outside the domain (docs/stability.md); "
+            raise InputError(f"{p}xi: xi*_s = {xi:g} is outside the domain (imm-ns docs stability); "
                              f"allowed: 0 <= xi <= {XI_MAX:g} or 'threshold'")
         if beta == 0:
-            raise InputError(f"{p}xi: beta = 0 (stochastic thermostat) fixes xi*_s = zeta*_s; use xi: threshold, got {xi}")
+            raise InputError(f"{p}beta: beta = 0 (the stochastic thermostat, no drag) fixes xi*_s = zeta*_s, got xi {xi}; "
+                             f"allowed: {'--xi threshold with --beta 0' if p == '--' else 'xi: threshold with beta: 0'}, or beta > 0")
     return Params(d, q, beta, xi)
 
 
@@ -116,7 +117,7 @@ def check_alpha(alpha, where="alpha"):
         raise InputError(f"{where}: expected a non-empty list of values in [0, 1]")
     bad = a[~((a >= 0) & (a <= 1))]
     if bad.size:
-        raise InputError(f"{where}: alpha must lie in [0, 1], got {float(bad[0]):g}")
+        raise InputError(f"{where}: alpha must lie in [0, 1], got {float(bad[0]):g}; allowed: 0 <= alpha <= 1")
     return a
 
 
@@ -127,15 +128,22 @@ def alpha_grid(start, stop, num, where="alpha", max_points=None):
     stop = as_number(stop, f"{where}.stop")
     num = as_number(num, f"{where}.num")
     if num > max_points:
-        raise InputError(f"{where}.num: at most {max_points} points, got {num:g}")
+        raise InputError(f"{where}.num: at most {max_points} points, got {num:g}; allowed: 1 to {max_points}")
     if num != int(num) or num < 1:
         raise InputError(f"{where}.num: expected an integer >= 1 (an empty alpha grid has nothing to compute), got {num!r}")
     for key, v in (("start", start), ("stop", stop)):
         if not 0 <= v <= 1:
-            raise InputError(f"{where}.{key}: alpha must lie in [0, 1], got {v!r}")
+            raise InputError(f"{where}.{key}: alpha must lie in [0, 1], got {v!r}; allowed: 0 <= alpha <= 1")
     if stop < start:
-        raise InputError(f"{where}: stop ({stop}) is below start ({start})")
-    return np.linspace(start, stop, int(num))
+        raise InputError(f"{where}: stop ({stop}) is below start ({start}); allowed: start <= stop")
+    num = int(num)
+    if num == 1:
+        return np.array([start])
+    # start + (stop - start) k/(num - 1), k/(num - 1) rounded once: 0:1:11 gives 0.3, not linspace's
+    # 0.1 * 3 = 0.30000000000000004 (issue 17 item 8); both ends exact
+    grid = start + (stop - start) * (np.arange(num) / (num - 1))
+    grid[-1] = stop
+    return grid
 
 
 TABLE_MAX_POINTS = 100_000
@@ -153,5 +161,5 @@ def parse_alpha_option(text, where="--alpha"):
     if not text or any(not s.strip() for s in items):
         raise InputError(f"{where}: empty alpha list or empty item in {text!r}; expected START:STOP:NUM or a comma list")
     if len(items) > TABLE_MAX_POINTS:
-        raise InputError(f"{where}: at most {TABLE_MAX_POINTS} values, got {len(items)}")
+        raise InputError(f"{where}: at most {TABLE_MAX_POINTS} values, got {len(items)}; allowed: 1 to {TABLE_MAX_POINTS}")
     return check_alpha([as_number(s, where) for s in items], where)

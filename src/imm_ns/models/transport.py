@@ -125,7 +125,7 @@ def coefficients(model, alpha, d=3, q=0.5, beta=0.5, xi=1.0, variant="derived", 
     if model == "imm" and np.any(beyond := imm.beyond_pole(a, p.d, p.q, xi_s, out["zeta"], out["gamma"],
                                                             out["_n40"], out["_n21"])):
         warn_once("beyond-pole", f"IMM, q = {p.q:g}, d = {p.d}: alpha in [{a[beyond].min():g}, {a[beyond].max():g}] "
-                  "lies past a pole of Eq. (4.17) or (5.15) (Delta, kappa* change sign there; see docs/stability.md)")
+                  "lies past a pole of Eq. (4.17) or (5.15) (Delta, kappa* change sign there; see imm-ns docs stability)")
     out["xi"] = xi_s
     out["eta0"] = imm.shear_viscosity_elastic(p.d, xi_s)
     out["kappa0"] = imm.thermal_conductivity_elastic(p.d, xi_s)
