@@ -133,10 +133,17 @@ def test_moment_trajectories_are_bounded_before_anything_runs(tmp_path):
     """512 trajectories at theta = 100 ran for more than 600 s with --no-sim. Now the count (T0 x a2_0, all
     entries) and the a priori integrator cost are limited, and a config beyond is refused in one line at once."""
     import time
+
+    import isolate
+    import yaml
     many = [{"d": 3, "theta": 100, "T0": [0.01, 0.05, 0.1, 0.5, 2, 10, 100, 1000],
              "a2_0": [-0.1, 0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]}] * 8
+    cfg = tmp_path / "many.yaml"
+    cfg.write_text(yaml.safe_dump({**BASE, "trajectories": many}))
+    r = isolate.run_cli(["plot", "--config", str(cfg), "--out", str(tmp_path / "out"), "--no-sim"], timeout=30)
+    assert not r.timed_out and r.exit_code == 2 and r.seconds < 10, r
+    assert "trajectories[0]" in r.stderr and "allowed: at most" in r.stderr and len(r.stderr.splitlines()) == 1
     t0 = time.monotonic()
-    _one_line(_plot(tmp_path, {**BASE, "trajectories": many}), "trajectories[0]", "allowed: at most")
     _one_line(_plot(tmp_path, {**BASE, "trajectories": [{"theta": 100, "T0": [0.05]}]}), "integrator evaluations")
     stiff = [{"d": 3, "theta": 5, "T0": [0.05, 0.5, 2, 5, 1000], "a2_0": [0.0]}] * 4        # 20 trajectories
     _one_line(_plot(tmp_path, {**BASE, "trajectories": stiff}), "trajectories[1]", "allowed: at most 1e+05 in all")

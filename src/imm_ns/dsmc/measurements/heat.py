@@ -33,7 +33,8 @@ from imm_ns.dsmc.driver import Measurement
 from imm_ns.dsmc.estimate import jackknife
 from imm_ns.dsmc.forecast import seconds_per_collision
 from imm_ns.dsmc.measurements.heat_states import replica, steady_base
-from imm_ns.dsmc.measurements.heat_theory import rates, shape_weights, theory_values, theta_q
+from imm_ns.dsmc.measurements.heat_theory import (HEAT_DOMAIN, heat_flux_rate, rates, shape_weights, theory_values,
+                                                  theta_q)
 from imm_ns.dsmc.params import SimParams, check_sim_params, theory
 from imm_ns.dsmc.rng import child_seed
 from imm_ns.errors import CorruptEntry, InputError
@@ -127,6 +128,12 @@ class Heat(Measurement):
             raise InputError("--quantity kappa, mu, eD: the prepared states are built on a bath with drag (the "
                              "threshold, beta = 0, is not supported yet); allowed: --scheme exact, --beta > 0 and a "
                              "number for --xi")
+        r, lam = heat_flux_rate(params)
+        if r > HEAT_DOMAIN["max_rate"] or r - lam < HEAT_DOMAIN["min_margin"]:
+            raise InputError(f"--quantity kappa, mu, eD: outside the domain of the heat-flux method at these parameters: "
+                             f"the heat flux relaxes at {r:.3g} nu_s and the temperature mode at {lam:.3g} nu_s; "
+                             f"allowed: rate <= {HEAT_DOMAIN['max_rate']:g} (smaller xi*_s) and rate - temperature "
+                             f"rate >= {HEAT_DOMAIN['min_margin']:g} (smaller q) (imm-ns docs stability)")
         super().__init__(params, rule or {"replicas": DEFAULT_REPLICAS})
         r = self.rule
         if set(r) == {"replicas"}:

@@ -59,3 +59,25 @@ def theory_values(p):
     xi = theory(p)[0]
     c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
     return float(c["kappa"][0]), float(c["mu"][0]), float(c["eD"][0])
+
+
+def heat_flux_rate(p):
+    """(r, lam) in units of nu_s: r the relaxation rate of the heat flux (IMM: nu*_{2|1} + 3 gamma*, exact, Eq.
+    2.18; IHS: nu*_kappa (b5) + 3 gamma*, first Sonine) and lam that of the temperature mode (:func:`rates`).
+    The method needs r - lam well above 0 (the weighted integral of e^{lam s} P_A converges at rate r - lam)
+    and r not much above 10 (P_A is sampled every 0.05/nu_s): :data:`HEAT_DOMAIN`."""
+    from imm_ns.models import ihs, imm
+    from imm_ns.models.transport import coefficients
+    nu, lam, _ = rates(p)
+    xi = theory(p)[0]
+    c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
+    gamma = float(c["gamma"][0])
+    base = (float(imm.nu_2_1(p.alpha, p.d)) if p.model == "imm"
+            else float(ihs.nu_kappa(p.alpha, p.d, float(c["a2"][0]))))
+    return base + 3 * gamma, lam / nu
+
+
+# Measured (IMM, d = 3, alpha = 1/2, N = 2e4, 16 replicas; benchmarks in docs/stability.md): correct within the
+# error bars up to r = 10.6 (xi*_s = 7, q = 2: kappa* 20 % error) and down to r - lam = 0.15 (q = 4: 30 %
+# error); NaN at r = 15 (xi*_s = 10). Outside, the run is refused.
+HEAT_DOMAIN = {"max_rate": 12.0, "min_margin": 0.1}

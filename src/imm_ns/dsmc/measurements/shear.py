@@ -41,6 +41,11 @@ from imm_ns.models.transport import coefficients
 DEFAULT_A_STARS = (0.1, 0.15, 0.2)
 # Chosen on the exact IMM curves: a quadratic fit over a* = 0.1-0.3 misses the a* -> 0 limit by up to 1.1 of
 # its error (d = 2, alpha = 0.2, xi*_s = 0.62: the a*^4 term), over 0.1-0.2 by at most 0.22 of it.
+THRESHOLD_A_STARS = (0.03, 0.05, 0.07)
+# At the threshold (no drag) viscous heating is absorbed by collisions alone: T rises 38 % at a* = 0.2 (IMM, d = 3,
+# alpha = 1/2) and the quadratic fit over 0.1-0.2 misses eta*_s by -0.7 % (a -5 sigma DSMC result, found); over
+# 0.03-0.07 by at most 3.7e-4 relative (exact IMM curves, d = 2, 3, alpha = 0.2-0.8).
+MAX_XI = 1e4                      # measured: eta* within 1 sigma of (5.14) at xi*_s = 1e4; at 1e8 the error is 1e-25
 SPEED = 0.85                      # collisions per second relative to the a2 loop (benchmarks/dsmc_shear.py: 0.83-0.88)
 MAX_SAMPLES = 10**7
 
@@ -96,8 +101,9 @@ class ShearSeries:
 
 def eta_theory(p, xi=None):
     """eta*_s of the package: coefficients(model, ...)['eta'] (IHS: Appendix B, derived variant)."""
-    xi = theory(p)[0] if xi is None else xi
-    return float(coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)["eta"][0])
+    xi = (p.xi if p.xi == "threshold" else theory(p)[0]) if xi is None else xi
+    beta = 0.0 if xi == "threshold" else p.beta
+    return float(coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=beta, xi=xi)["eta"][0])
 
 
 class Eta(Measurement):
@@ -105,14 +111,18 @@ class Eta(Measurement):
     version = "2"                    # 2: runs seeded by child_seed (version 1: seed + k, shared with other points)
     checkpoint_every = 150
 
-    def __init__(self, params, rule=None, a_stars=DEFAULT_A_STARS):
+    def __init__(self, params, rule=None, a_stars=None):
         params = check_sim_params(params)
-        if params.scheme != "exact" or params.xi == "threshold" or params.beta == 0:
-            raise InputError("--quantity eta: uniform shear flow needs the exact scheme and a drag to be steady; "
-                             "allowed: --scheme exact, --beta > 0 and a number for --xi")
+        if params.scheme != "exact":
+            raise InputError("--quantity eta: uniform shear flow runs the exact scheme only; allowed: --scheme exact")
+        if params.xi != "threshold" and float(params.xi) > MAX_XI:
+            raise InputError(f"--xi: the shear-flow estimator is measured correct up to xi*_s = {MAX_XI:g} (at 1e8 its "
+                             f"error bar collapses to rounding); got {float(params.xi):g}; allowed: xi*_s <= {MAX_XI:g}")
         super().__init__(params, rule or {"samples": 3000})
         if set(self.rule) not in ({"samples"}, {"accuracy"}):
             raise ValueError(f"eta stopping rule: samples or accuracy, got {self.rule}")
+        if a_stars is None:
+            a_stars = THRESHOLD_A_STARS if (params.xi == "threshold" or params.beta == 0) else DEFAULT_A_STARS
         self.a_stars = tuple(float(a) for a in a_stars)
 
     def identity(self):
@@ -224,7 +234,8 @@ class Eta(Measurement):
             # the extrapolation's own (truncation) bias: the same fit, with the same weights, to the exact curve
             out["truncation_bias"] = fit_quadratic(x, out["exact_finite_a"], [r["eta_err"] for r in runs])["eta"] - th
         else:
-            out["theory_at_xi_reached"] = eta_theory(p, xi=xi_reached)
+            # at the threshold (no drag) every temperature is a threshold state: the theory is the same
+            out["theory_at_xi_reached"] = th if p.xi == "threshold" else eta_theory(p, xi=xi_reached)
         return out
 
     @classmethod
