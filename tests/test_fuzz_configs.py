@@ -217,14 +217,15 @@ series:
   - {d: 2, theta: 1.0, mark_steady: false}
 trajectories:
   - {d: 3, theta: 0.5, T0: [0.05, 20], a2_0: [-0.1, 0.3], label: "moment equations"}
+simulated:
+  - {d: 3, theta: 0.5, T0: [0.05], replicas: 20, particles: 10000, seed: 500}
 axes: {xlabel: "$\\\\xi^*/\\\\xi^*_\\\\mathrm{s}$", ylabel: "$a_2$"}
 figsize: [6.8, 3.0]
 """
 UBASE = yaml.safe_load(UTEXT)
-# 'simulated' is left out: with --no-sim, render_unsteady reads DSMC columns that were not computed (KeyError, also
-# `imm-ns plot fig7 --no-sim` on 16e40af; the drawing code is being rewritten elsewhere):
-# tests/test_unsteady_scene.py::test_no_sim_draws_unsteady_configs_with_dsmc_entries
-UKEYS = ["figure", "kind", "params", "xi_ratio", "panels", "series", "trajectories", "axes", "output",
+# (with 'simulated' and --no-sim this found `imm-ns plot fig7 --no-sim` drawing DSMC columns it had not computed:
+# tests/test_unsteady_scene.py::test_no_sim_draws_unsteady_configs_with_dsmc_entries)
+UKEYS = ["figure", "kind", "params", "xi_ratio", "panels", "series", "trajectories", "simulated", "axes", "output",
          "figsize", "description", "q", "alpha", "start", "stop", "num", "d", "theta", "label", "style", "mark_steady",
          "quantity", "label_at", "T0", "a2_0", "replicas", "particles", "seed", "t_end", "xlabel", "ylabel", "color",
          "bogus"]
@@ -286,6 +287,11 @@ def test_fuzzed_unsteady_config(tmp_path_factory, data):
     cfg.write_text(yaml.safe_dump(data, allow_unicode=True))
     out = tmp / "sub" / "out"
     r = isolate.run_cli(["plot", "--config", str(cfg), "--out", str(out), "--no-sim"])
+    from pathlib import Path
+    outside = [p for p in (Path("/tmp/imm-ns-fuzz-abs.csv"), Path("/tmp/imm-ns-fuzz-abs.png")) if p.exists()]
+    for p in outside:
+        p.unlink()
+    assert not outside, outside
     assert not r.timed_out, r
     _ucheck(r, out, tmp / "sub" / "escaped")
 
@@ -321,7 +327,7 @@ def hostile_unsteady(draw):
         t0 = ", ".join(str(0.05 * (k + 1)) for k in range(n_t0))
         a0 = ", ".join(str(0.1 * k - 0.1) for k in range(n_a))
         body = "trajectories:\n" + f"  - {{d: 3, theta: {theta}, T0: [{t0}], a2_0: [{a0}]}}\n" * n_tr
-        start, end = text.index("trajectories:"), text.index("axes:")
+        start, end = text.index("trajectories:"), text.index("simulated:")
         return text[:start] + body + text[end:]
     if kind == "grid":
         num = draw(st.sampled_from([1, 2, 3, 5000, 5001, 10**7, "1e9", "2.5"]))
@@ -347,6 +353,9 @@ def test_hostile_unsteady_config(tmp_path_factory, text):
     out = tmp / "sub" / "out"
     r = isolate.run_cli(["plot", "--config", str(cfg), "--out", str(out), "--no-sim"])
     assert not r.timed_out, r
-    _ucheck(r, out, tmp / "sub" / "escaped")
     from pathlib import Path
-    assert not Path("/tmp/imm-ns-fuzz-abs.csv").exists()
+    outside = [p for p in (Path("/tmp/imm-ns-fuzz-abs.csv"), Path("/tmp/imm-ns-fuzz-abs.png")) if p.exists()]
+    for p in outside:                              # written by a config's absolute 'output' (16e40af): clean up
+        p.unlink()
+    assert not outside, outside
+    _ucheck(r, out, tmp / "sub" / "escaped")

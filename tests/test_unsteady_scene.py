@@ -93,14 +93,16 @@ def _one_line(r, *needles):
         assert n in err[0], err[0]
 
 
-@pytest.mark.parametrize("output", ["../escaped", "/tmp/imm-ns-escaped-unsteady", "sub/dir", ".."])
+@pytest.mark.parametrize("output", ["../escaped", "ABSOLUTE", "sub/dir", ".."])
 def test_unsteady_output_is_a_file_stem(tmp_path, output):
     """``output: ../escaped`` or an absolute path wrote outside --out (the alpha configs refuse it)."""
+    if output == "ABSOLUTE":
+        output = str(tmp_path / "elsewhere" / "escaped")
+        (tmp_path / "elsewhere").mkdir()
     r = _plot(tmp_path, {**BASE, "output": output})
+    written = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.suffix in (".csv", ".png"))
     _one_line(r, "output: expected a file stem")
-    assert not (tmp_path / "out").exists() and not (tmp_path / "escaped.csv").exists()
-    from pathlib import Path
-    assert not Path("/tmp/imm-ns-escaped-unsteady.csv").exists()
+    assert written == [] and not (tmp_path / "out").exists(), written
 
 
 def test_unsteady_quantity_must_be_a_name(tmp_path):

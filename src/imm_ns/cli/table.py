@@ -24,7 +24,7 @@ def table(ctx, d, alpha, xi, beta, q, model, variant, fmt, theta):
     from imm_ns.models.state import check_params, parse_alpha_option
     from imm_ns.figures.table import render_table, table_rows
     from imm_ns.errors import NoSteadyStateError
-    from imm_ns.models.variants import ERRATA, parse_variant, variant_name
+    from imm_ns.models.variants import VARIANTS, parse_variant, variant_name
     if fmt not in FORMATS:
         raise InputError(f"--format: unknown format {fmt!r}; allowed: {', '.join(FORMATS)}")
     if theta is not None:
@@ -34,11 +34,11 @@ def table(ctx, d, alpha, xi, beta, q, model, variant, fmt, theta):
     check_ihs_q(model, q)
     ids = parse_variant(variant, "--variant")
     models = ("imm", "ihs") if model == "both" else (model,)
-    foreign = sorted(e for e in ids if ERRATA[e][0] not in models)
+    foreign = sorted(e for e in ids if VARIANTS[e][0] not in models)
     if foreign and variant.strip() != "printed":     # the same rule as a config's series.variant
-        raise InputError(f"--variant: erratum {foreign[0]} concerns model {ERRATA[foreign[0]][0]}, not "
+        raise InputError(f"--variant: variant {foreign[0]} concerns model {VARIANTS[foreign[0]][0]}, not "
                          f"{' or '.join(models)}; allowed: derived, printed, or "
-                         f"{', '.join(e for e in ERRATA if ERRATA[e][0] in models)}")
+                         f"{', '.join(e for e in VARIANTS if VARIANTS[e][0] in models)}")
     p = check_params(d, q, beta, xi, where="--")
     a = parse_alpha_option(alpha)
     try:

@@ -21,7 +21,7 @@ from imm_ns.errors import InputError
 from imm_ns.figures.simulated import SIM_FIELDS
 from imm_ns.models.state import alpha_grid, as_number, check_model, check_params
 from imm_ns.models.transport import ONLY, QUANTITIES
-from imm_ns.models.variants import ERRATA, parse_variant, variant_name
+from imm_ns.models.variants import VARIANTS, parse_variant, variant_name
 
 STYLE_KEYS = {"color": str, "linestyle": str, "linewidth": float, "marker": str, "markersize": float, "zorder": float}
 TOP_KEYS = {"figure", "description", "params", "alpha", "panels", "series", "simulated", "axes", "output", "figsize"}
@@ -302,11 +302,11 @@ def _series(raw, where):
     if column is not None and not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", _str(column, f"{where}.column")):
         raise InputError(f"{where}.column: expected letters, digits and underscores, got {_show(column)}")
     variant = parse_variant(raw.get("variant", "derived"), f"{where}.variant")
-    foreign = sorted(e for e in variant if ERRATA[e][0] != model)
+    foreign = sorted(e for e in variant if VARIANTS[e][0] != model)
     if foreign and raw.get("variant") != "printed":
-        raise InputError(f"{where}.variant: erratum {foreign[0]} concerns model {ERRATA[foreign[0]][0]}, "
-                         f"not {model}; allowed for {model}: {', '.join(e for e in ERRATA if ERRATA[e][0] == model)}")
-    variant = frozenset(e for e in variant if ERRATA[e][0] == model)
+        raise InputError(f"{where}.variant: variant {foreign[0]} concerns model {VARIANTS[foreign[0]][0]}, "
+                         f"not {model}; allowed for {model}: {', '.join(e for e in VARIANTS if VARIANTS[e][0] == model)}")
+    variant = frozenset(e for e in variant if VARIANTS[e][0] == model)
     return Series(
         model=model, quantity=quantity, variant=variant,
         label=_label(raw.get("label", ""), f"{where}.label"),

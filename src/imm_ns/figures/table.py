@@ -9,7 +9,7 @@ import math
 from imm_ns import __version__
 from imm_ns.models.ihs import Q_HS
 from imm_ns.models.transport import coefficients
-from imm_ns.models.variants import ERRATA, parse_variant, variant_name
+from imm_ns.models.variants import VARIANTS, parse_variant, variant_name
 
 COLUMNS = ("model", "d", "q", "beta", "xi", "alpha", "a2", "Delta", "eta", "eta_ratio",
            "kappa", "kappa_ratio", "mu", "eD")
@@ -22,7 +22,7 @@ def table_rows(models, alpha, p, variant="derived"):
     rows = []
     for model in models:
         own = variant if variant in ("derived", "printed") else \
-            variant_name(e for e in parse_variant(variant) if ERRATA[e][0] == model)     # the errata applied
+            variant_name(e for e in parse_variant(variant) if VARIANTS[e][0] == model)     # the errata applied
         c = coefficients(model, alpha, d=p.d, q=p.q, beta=p.beta, xi=p.xi, variant=own)
         q = Q_HS if model == "ihs" else p.q
         for k, a in enumerate(alpha):

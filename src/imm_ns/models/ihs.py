@@ -160,6 +160,34 @@ def nu_kappa(alpha, d, a2):
     return 2 / (d * (d + 2)) * (1 + a) * br
 
 
+def nu_eta_standard(alpha, d, a2):
+    r"""Shear-viscosity collision frequency of the *standard* first Sonine approximation (Maxwellian-weighted
+    trial function): (b4) with the a2 coefficient -1/32 instead of the modified 7/16.
+
+    .. math:: \nu^*_\eta = \frac{3-3\alpha+2d}{2d(d+2)}(1+\alpha)\left(1-\frac{1}{32}a_{2,s}\right)
+
+    Derived from the linearized Boltzmann equation with the bath terms, twice independently
+    (docs/sonine.md, docs/sonine_independent.md); the freely cooling limit is Brey, Dufty, Kim, Santos,
+    PRE 58, 4638 (1998) and Garzó, Dufty, PRE 59, 5895 (1999). Only the a2 coefficient differs from (b4).
+    """
+    a, d, a2 = _f(alpha), _f(d), _f(a2)
+    return (3 - 3 * a + 2 * d) / (2 * d * (d + 2)) * (1 + a) * (1 - a2 / 32)
+
+
+def nu_kappa_standard(alpha, d, a2):
+    r"""Heat-flux collision frequency of the *standard* first Sonine approximation: (b5) with the a2
+    coefficient (4+5d-3(4-d)alpha)/512 instead of the modified (296+217d-3(160+11d)alpha)/256.
+
+    .. math:: \nu^*_\kappa = \frac{2(1+\alpha)}{d(d+2)}\left[\frac{d-1}{2}
+        +\frac{3}{16}(d+8)(1-\alpha)+\frac{4+5d-3(4-d)\alpha}{512}a_{2,s}\right]
+
+    Same derivations and references as :func:`nu_eta_standard`; mu* uses the same frequency (nu*_mu = nu*_kappa).
+    """
+    a, d, a2 = _f(alpha), _f(d), _f(a2)
+    br = (d - 1) / 2 + 3 / 16 * (d + 8) * (1 - a) + (4 + 5 * d - 3 * (4 - d) * a) / 512 * a2
+    return 2 / (d * (d + 2)) * (1 + a) * br
+
+
 def nu_gamma(alpha, d):
     r"""Fourth-moment collision frequency :math:`\nu^*_\gamma`, Eq. (b12) in units of :math:`\nu`.
 
@@ -324,17 +352,19 @@ def theta_term_printed(alpha, d, xi, delta=None, theta=None, d_theta=None):
 
 # --- Navier-Stokes coefficients (b1)-(b3), (b11) --------------------------
 
-def shear_viscosity(alpha, d, xi, a2=None, gamma=None):
+def shear_viscosity(alpha, d, xi, a2=None, gamma=None, nu_e=None):
     r"""Reduced shear viscosity of IHS, Eq. (b1).
 
     .. math:: \eta^*_s = \frac{2}{d+2}\frac{1}{\nu^*_\eta+2\gamma^*_s}
 
-    ``a2`` (b7) and ``gamma`` (:func:`drag_steady`) are computed if not given.
+    ``a2`` (b7), ``gamma`` (:func:`drag_steady`) and ``nu_e`` (b4; :func:`nu_eta_standard` for the standard
+    Sonine form) are computed if not given.
     """
     a, d, xi = _f(alpha), _f(d), _f(xi)
     a2 = kurtosis_steady(a, d, xi) if a2 is None else _f(a2)
     gamma = drag_steady(a, d, xi) if gamma is None else _f(gamma)
-    return 2 / (d + 2) / (nu_eta(a, d, a2) + 2 * gamma)
+    nu_e = nu_eta(a, d, a2) if nu_e is None else _f(nu_e)
+    return 2 / (d + 2) / (nu_e + 2 * gamma)
 
 
 def thermal_conductivity(alpha, d, xi, delta=None, a2=None, zeta=None, nu_k=None):

@@ -181,13 +181,15 @@ def _ihs(a, d, q, xi, printed):
     else:
         theta_t = ihs.theta_term(a, d, xi, delta, gamma, d_theta)
     nu_g = ihs.nu_gamma_printed(a, d) if "E4" in printed else ihs.nu_gamma(a, d)
-    nu_k = ihs.nu_kappa(a, d, a2)
+    standard = "standard" in printed           # the standard first Sonine form (docs/sonine.md), not Appendix B's
+    nu_k = (ihs.nu_kappa_standard if standard else ihs.nu_kappa)(a, d, a2)
+    nu_e = (ihs.nu_eta_standard if standard else ihs.nu_eta)(a, d, a2)
     kappa = ihs.thermal_conductivity(a, d, xi, delta, a2, zeta, nu_k)
     return dict(
         zeta=zeta, gamma=gamma, theta=theta, a2=a2,
         Delta=delta, Delta_quadratic=ihs.kurtosis_xi_derivative_quadratic(a, d, xi, a2, gamma, slope),
         a2_theta=ihs.kurtosis_theta_derivative(a, d, xi, delta, d_theta),
-        theta_term=theta_t, eta=ihs.shear_viscosity(a, d, xi, a2, gamma), kappa=kappa,
+        theta_term=theta_t, eta=ihs.shear_viscosity(a, d, xi, a2, gamma, nu_e), kappa=kappa,
         mu=ihs.heat_flux_density_coefficient(a, d, xi, delta, theta_t, kappa, a2, zeta, gamma, nu_k),
         eD=ihs.fourth_moment_coefficient(a, d, xi, delta, theta_t, nu_g, gamma),
     )

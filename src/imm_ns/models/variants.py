@@ -1,11 +1,15 @@
-"""Formula variants: the paper's printed forms that the errata correct, selectable by name.
+"""Formula variants: the paper's printed forms that the errata correct, and the other first Sonine
+approximation of the IHS coefficients, selectable by name.
 
-A variant is a set of errata ids whose *printed* form is used; every other
-formula uses the form derived from the paper's definitions. Names:
+A variant is a set of ids: errata ids whose *printed* form is used (every other formula uses the form
+derived from the paper's definitions), and ``standard``, the standard first Sonine approximation of
+IHS (Maxwellian-weighted trial functions) instead of the *modified* one that Appendix B prints
+(trial functions weighted by the homogeneous distribution; docs/sonine.md). Names:
 
-``derived``   no printed form (the default),
-``printed``   every printed form,
-``E1,E3``     a comma list of errata ids (see ``docs/errata.md``).
+``derived``        no printed form, Appendix B's (modified) Sonine form (the default),
+``printed``        every printed form,
+``E1,E3``          a comma list of ids (errata, see ``docs/errata.md``; ``standard``),
+``standard``       the standard first Sonine eta*, kappa*, mu* of IHS (with the derived formulas).
 """
 from __future__ import annotations
 
@@ -19,21 +23,32 @@ ERRATA = {
 }
 
 
+FORMS = {
+    "standard": ("ihs", "standard first Sonine approximation (Maxwellian-weighted trial functions): the a2 terms of "
+                        "(b4), (b5) are -a2/32 and (4+5d-3(4-d)alpha) a2/512 instead of Appendix B's modified 7 a2/16 and "
+                        "(296+217d-3(160+11d)alpha) a2/256 (docs/sonine.md; not an erratum: the paper uses the modified "
+                        "form)"),
+}
+VARIANTS = {**ERRATA, **FORMS}
+"""Every selectable id and the model it concerns."""
+
+
 def parse_variant(text, where="variant"):
     """Return the frozenset of errata ids whose printed form ``text`` selects."""
     if text is None:
         return frozenset()
     if not isinstance(text, str):
-        raise InputError(f"{where}: expected a string, got {text!r}; allowed: derived, printed, or a comma list of {', '.join(ERRATA)}")
+        raise InputError(f"{where}: expected a string, got {text!r}; allowed: derived, printed, or a comma list of {', '.join(VARIANTS)}")
     name = text.strip()
     if name == "derived":
         return frozenset()
     if name == "printed":
         return frozenset(ERRATA)
     ids = [p.strip().upper() for p in name.split(",")]
-    bad = [p for p in ids if p not in ERRATA] + [p for p in set(ids) if ids.count(p) > 1]
+    ids = [p if p in ERRATA else p.lower() for p in ids]
+    bad = [p for p in ids if p not in VARIANTS] + [p for p in set(ids) if ids.count(p) > 1]
     if bad or not ids:
-        raise InputError(f"{where}: unknown variant {text!r}; allowed: derived, printed, or a comma list of {', '.join(ERRATA)}")
+        raise InputError(f"{where}: unknown variant {text!r}; allowed: derived, printed, or a comma list of {', '.join(VARIANTS)}")
     return frozenset(ids)
 
 
@@ -44,4 +59,4 @@ def variant_name(ids):
         return "derived"
     if ids == frozenset(ERRATA):
         return "printed"
-    return ",".join(sorted(ids))
+    return ",".join(sorted(ids, key=lambda e: (e not in ERRATA, e)))
