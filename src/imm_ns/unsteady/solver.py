@@ -1,17 +1,20 @@
 r"""Navier-Stokes coefficients of IMM away from the steady state: the normal solution at fixed theta.
 
 The paper stops at the steady point (Sec. V: the unsteady equations "which we have not done").
-Here (4.16), its theta-derivative (4.18.1), (5.4)-(5.6) and (5.10) are solved for any d >= 2,
-q >= 0, alpha in [0, 1], theta >= 0, on both sides of xi*_s(theta). Each is a linear ODE singular at
+Here (4.16), its theta-derivative (4.18.1), (5.4)-(5.6) and (5.10) are solved for d >= 2,
+0 <= q <= 100, alpha in [0, 1], 0 <= theta <= 1000 with 1e-100 <= xi*_s(theta) <= 1e100 (the measured
+domain: docs/stability.md, "Domain of the unsteady solver"), on both sides of xi*_s. Each is a linear ODE singular at
 xi*_s (Lambda* = 0), where it alone selects nothing; the normal (hydrodynamic) solution is selected
 at the far end of each side, where the motion comes from: T -> infinity (xi* -> 0) below xi*_s,
 T -> 0 (xi* -> infinity) above it. It is the solution that trajectories of the closed moment
 equations from ever hotter (or colder) initial states approach (``docs/unsteady.md``).
 
-Numerics: on each side the variable rho = ln(xi*/(xi*_s - xi*)) (below) or ln(xi*/xi*_s - 1) (above)
-maps the side to the real line and makes every equation regular (the singular factor
-Lambda* cancels against d xi*/d rho); piecewise Chebyshev collocation (:mod:`imm_ns.unsteady.chebyshev`)
-marches from the far end toward xi*_s, the direction in which the other solutions die out.
+Numerics (docs/unsteady.md, Sec. 6): on each side the variable rho = ln(xi*/(xi*_s - xi*)) (below) or
+ln(xi*/xi*_s - 1) (above) maps the side to the real line and makes every equation regular (the singular
+factor Lambda* cancels against d xi*/d rho); piecewise Chebyshev collocation (:mod:`imm_ns.unsteady.chebyshev`)
+marches from the far end toward xi*_s, the direction in which the other solutions die out, on panels that
+depend on the parameters only, with every unknown scaled so that it keeps its relative accuracy where it
+vanishes or decays.
 """
 from __future__ import annotations
 
@@ -142,13 +145,15 @@ def _powers(m, side):
 
 
 class _Side:
-    r"""The seven equations in rho on one side, as dz/drho = R z - F for the scaled unknowns z = y/psi.
+    r"""The seven equations in rho on one side, as W dz/drho = W R z - W F for the scaled unknowns z = y/psi.
 
     With dy/drho = G (P y - S), G = -1/((1+q) xi*_s L) below xi*_s and 1/((1+q) xi*_s L t) above (Lambda* = xi*_s x L
     cancels against d xi*/d rho): R = G P - dln|psi|/drho, F = G S/psi, S/psi written out so that no power of t
     is divided out numerically (t underflows to 0 at the far end of the cooling side; nothing breaks there).
-    The rates P are the paper's, regrouped so that they are sums of the terms that do not cancel:
-    P_kappa = (2-q)Lambda* - xi* - q zeta* + nu_21 + 3 gamma* = (1-q)Lambda* + gamma* + nu_21 - (1+q) zeta*.
+    The rates P are the paper's, in two exact regroupings (with Lambda*, or with xi* = Lambda* + 2 gamma* + zeta*),
+    e.g. P_kappa = (2-q)Lambda* - xi* - q zeta* + nu_21 + 3 gamma* = (1-q)Lambda* + gamma* + nu_21 - (1+q) zeta*
+    = (1-q) xi* + (2q-1) gamma* + nu_21 - 2 zeta*, the better conditioned used at each node.
+    Rows are weighted (W, W R, W F; :meth:`state`) so that no rate overflows.
     f solves -(1+q) Lambda* xi* f' + [B + 2(1+q) Lambda* xi*/B] f = -2(1+q) Lambda* xi* A0/B (from (4.16) with
     a2 = (A0 + f)/B, dB/dxi* = 2; one-to-one with the solutions of (4.16), same exponent k_a2 at xi*_s).
     """

@@ -124,10 +124,9 @@ class Heat(Measurement):
 
     def __init__(self, params, rule=None):
         params = check_sim_params(params)
-        if params.scheme != "exact" or params.xi == "threshold" or params.beta == 0:
-            raise InputError("--quantity kappa, mu, eD: the prepared states are built on a bath with drag (the "
-                             "threshold, beta = 0, is not supported yet); allowed: --scheme exact, --beta > 0 and a "
-                             "number for --xi")
+        if params.scheme != "exact":
+            raise InputError("--quantity kappa, mu, eD: the heat-flux runs use the exact scheme only; allowed: "
+                             "--scheme exact")
         r, lam = heat_flux_rate(params)
         if r > HEAT_DOMAIN["max_rate"] or r - lam < HEAT_DOMAIN["min_margin"]:
             raise InputError(f"--quantity kappa, mu, eD: outside the domain of the heat-flux method at these parameters: "

@@ -233,11 +233,14 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
         w, _, c = capture(p, base, seed * 16 + k, T_target=math.exp(k * delta), start=start)
         hs.append(couple(g0, w * math.exp(-k * delta / 2)))
         coll += c
-    sp, c1 = steady_shape(p, base, seed * 16 + 3, xi * math.exp(delta_s))
-    sm, c2 = steady_shape(p, base, seed * 16 + 4, xi * math.exp(-delta_s))
-    coll += c1 + c2
-    sp, sm = couple(g0, sp), couple(g0, sm)
     b, h = shape_weights(p, delta, delta_s) if weights is None else weights
+    if b != 0:
+        sp, c1 = steady_shape(p, base, seed * 16 + 3, xi * math.exp(delta_s))
+        sm, c2 = steady_shape(p, base, seed * 16 + 4, xi * math.exp(-delta_s))
+        coll += c1 + c2
+        sp, sm = couple(g0, sp), couple(g0, sm)
+    else:                     # the threshold (no drag): b = 0, no steady state at another xi*_s is needed (or exists)
+        sp = sm = g0
     q1 = 1 + theta_q(p)
     X3 = np.array([-3.0, 4.0, -1.0]) / (2 * h)
     u = spread_uniforms(g0[:, 0], rng)

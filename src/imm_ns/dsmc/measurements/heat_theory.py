@@ -7,16 +7,28 @@ from __future__ import annotations
 from imm_ns.dsmc.params import collision_frequency, theory
 
 
+def _coefficients(p, xi=None):
+    """The model's steady coefficients at the point ``p`` (the threshold, no drag, as 'threshold')."""
+    from imm_ns.models.transport import coefficients
+    if p.xi == "threshold" and xi is None:
+        return coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=0.0, xi="threshold")
+    return coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=theory(p)[0] if xi is None else xi)
+
+
+def at_threshold(p):
+    """Whether the bath of ``p`` has no drag (beta = 0 or xi: threshold): theta = 0, the stochastic thermostat."""
+    return p.xi == "threshold" or p.beta == 0
+
+
 def rates(p):
     """(nu_s, lam, c_B) of docs/dsmc_heatflux.md: the collision frequency at T_s = 1, the relaxation rate
     of the temperature mode and the coefficient of calA in the calB equation, from the model's own
     steady-state formulas. IMM: lam = nu (xi* + q zeta*), c_B = nu zeta* (exact). IHS (nu ~ T^1/2):
     zeta* depends on a2(xi*, theta), whose derivatives (Appendix B) add
     lam += -nu (3/2) xi* zeta*'(a2) Delta and c_B += nu zeta*'(a2) n d a2/dn (a few 1e-3 relative)."""
-    from imm_ns.models.transport import coefficients
     nu = collision_frequency(p.model, p.d, p.q, 1.0)
     xi = theory(p)[0]
-    c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
+    c = _coefficients(p)
     zeta = float(c["zeta"][0])
     q = p.q if p.model == "imm" else 0.5
     lam, cb = nu * (xi + q * zeta), nu * zeta
@@ -41,9 +53,15 @@ def shape_weights(p, delta, delta_s):
     T = e^delta rescaled to T = 1), and b of n dg/dn - g = -(1 - b) X - b Y (from (4.29.1) with
     d/dxi*_s = d/dxi* + theta_s'(xi*_s) d/dtheta along the steady states): b = theta_s / ((1+q) xi*_s theta_s').
     X = xi* dg/dxi* (fixed theta) ~ (h1 - g0) / h (first order, one-sided: bias O(delta), measured in
-    docs/dsmc_heatflux.md); Y = xi*_s dg/dxi*_s ~ (s+ - s-) / (2 delta_s) (steady states)."""
+    docs/dsmc_heatflux.md); Y = xi*_s dg/dxi*_s ~ (s+ - s-) / (2 delta_s) (steady states).
+
+    At the threshold (no drag: beta = 0, theta = 0 for every T) b = 0: the density derivative is X alone,
+    so the sources need no steady states at other xi*_s (there are none without drag: docs/dsmc_heatflux.md,
+    "At the threshold")."""
     from imm_ns.models.transport import coefficients
     q1 = 1 + theta_q(p)
+    if at_threshold(p):
+        return 0.0, -q1 * delta
     xi = theory(p)[0]
     e = 1e-4 * xi
 
@@ -55,9 +73,7 @@ def shape_weights(p, delta, delta_s):
 
 def theory_values(p):
     """(kappa*_s, mu*_s, e_D*) of the package's formulas at the parameters (IHS: the derived variant)."""
-    from imm_ns.models.transport import coefficients
-    xi = theory(p)[0]
-    c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
+    c = _coefficients(p)
     return float(c["kappa"][0]), float(c["mu"][0]), float(c["eD"][0])
 
 
@@ -67,10 +83,8 @@ def heat_flux_rate(p):
     The method needs r - lam well above 0 (the weighted integral of e^{lam s} P_A converges at rate r - lam)
     and r not much above 10 (P_A is sampled every 0.05/nu_s): :data:`HEAT_DOMAIN`."""
     from imm_ns.models import ihs, imm
-    from imm_ns.models.transport import coefficients
     nu, lam, _ = rates(p)
-    xi = theory(p)[0]
-    c = coefficients(p.model, [p.alpha], d=p.d, q=p.q, beta=p.beta, xi=xi)
+    c = _coefficients(p)
     gamma = float(c["gamma"][0])
     base = (float(imm.nu_2_1(p.alpha, p.d)) if p.model == "imm"
             else float(ihs.nu_kappa(p.alpha, p.d, float(c["a2"][0]))))
