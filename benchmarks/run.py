@@ -53,9 +53,10 @@ def main():
     imp = wall([sys.executable, "-c", "import numpy"])
     exe = [sys.executable, "-m", "imm_ns.cli"]
     rows.append(("`imm-ns table --d 2` (whole process)", wall(exe + ["table", "--d", "2"]), imp, '`python -c "import numpy"`'))
+    mpl = wall([sys.executable, "-c", "import matplotlib.pyplot"])
     with tempfile.TemporaryDirectory() as tmp:
-        rows.append(("`imm-ns plot all` (whole process, 8 PNG + CSV)", wall(exe + ["plot", "all", "--out", tmp], 3), imp,
-                     '`python -c "import numpy"`'))
+        rows.append(("`imm-ns plot all` (whole process, 8 PNG + CSV)", wall(exe + ["plot", "all", "--out", tmp], 3), mpl,
+                     '`python -c "import matplotlib.pyplot"`'))
     print("| what | time | baseline | ratio |")
     print("|---|---|---|---|")
     for what, t, b, bname in rows:

@@ -1,6 +1,8 @@
 """``imm-ns plot`` and ``imm-ns list``: figure configs -> CSV -> PNG."""
 from __future__ import annotations
 
+import multiprocessing
+import os
 from pathlib import Path
 
 import click
@@ -32,6 +34,20 @@ def _scenes(names, config):
 
 
 
+def _product(job):
+    """(scene, CSV text, PNG bytes or None) of one figure: its columns (DSMC from the store), then the PNG
+    drawn from the CSV's own numbers."""
+    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.records import format_csv, parse_csv
+    scene, no_sim, cache, no_png = job
+    text = format_csv(*evaluate(scene, sim="off" if no_sim else "cache", cache=cache, report=stderr_line))
+    png = None
+    if not no_png:
+        from imm_ns.figures.draw import png_bytes
+        png = png_bytes(scene, parse_csv(text)[0])
+    return scene, text, png
+
+
 @main.command()
 @click.argument("names", nargs=-1)
 @click.option("--config", "config", multiple=True, type=str, help="A YAML figure config to run (repeatable).")
@@ -40,7 +56,8 @@ def _scenes(names, config):
 @click.option("--no-sim", is_flag=True, help="Theory only: skip the DSMC series.")
 @click.option("--resim", is_flag=True, help="Rerun the DSMC series even if cached.")
 @click.option("--cache", "cache", default=None, help=CACHE_HELP)
-@click.option("--workers", default=None, help="Local processes for DSMC sweeps (integer >= 1) [default: all cores].")
+@click.option("--workers", default=None, help="Local processes for DSMC sweeps and for computing and drawing the "
+              "figures (integer >= 1) [default: all cores].")
 @click.option("--scheduler", default=None, help="Dask scheduler ADDRESS for DSMC sweeps (pip install imm-ns[dask]).")
 def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
     """Compute figure NAMES (fig1 ... fig8, or all; imm-ns list shows them): write OUT/NAME.csv, then draw
@@ -48,9 +65,8 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
     else run as one sweep (forecast first; Ctrl-C stops it, rerunning resumes)."""
     from imm_ns.dsmc.store import cache_dir
     from imm_ns.dsmc.sweep import check_scheduler, check_workers
-    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.records import write_all
     from imm_ns.figures.simulated import prefetch
-    from imm_ns.figures.records import format_csv, parse_csv, write_all
     from imm_ns.models.state import as_number
     workers = None if workers is None else check_workers(as_number(workers, "--workers", integer=True,
                                                                    what="an integer >= 1"))
@@ -66,14 +82,17 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
     # any input error surfaces before a file is written
     if not no_sim:
         prefetch(scenes, cache, resim, workers, scheduler, report=stderr_line)
-    products = []
-    for scene in scenes:
-        text = format_csv(*evaluate(scene, sim="off" if no_sim else "cache", cache=cache, report=stderr_line))
-        png = None
-        if not no_png:
-            from imm_ns.figures.draw import png_bytes
-            png = png_bytes(scene, parse_csv(text)[0])        # drawn from the CSV's own numbers
-        products.append((scene, text, png))
+    jobs = [(scene, no_sim, cache, no_png) for scene in scenes]
+    n = min(len(jobs), workers or os.cpu_count() or 1, os.cpu_count() or 1)
+    if n > 1 and "fork" in multiprocessing.get_all_start_methods():
+        # every figure computed and drawn in its own forked process (matplotlib's layout and drawing are most of
+        # plot all's time): two cores make it about twice as fast; errors come back as themselves
+        import matplotlib                                   # loaded once, before the fork
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as ex:
+            products = list(ex.map(_product, jobs))
+    else:
+        products = [_product(job) for job in jobs]
     files = [(out / f"{scene.output}.{ext}", data) for scene, text, png in products
              for ext, data in (("csv", text), ("png", png)) if data is not None]
     write_all(files)              # all written, or (disk full, permissions) none

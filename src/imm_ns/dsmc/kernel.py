@@ -25,6 +25,14 @@ between events the peculiar velocity also obeys dV_x/dt = -a V_y; the exact prop
 exp(-gamma tau) (I - A tau) with A = a e_x e_y^T and a closed-form Gaussian noise covariance. The
 state then has one more column, ``s[p, d + 1]`` = t_p (the shear term needs tau itself). With
 ``shear`` omitted (None) the branch is removed at compile time and the loop is the a2 one.
+
+Running moment sums (compile-time option ``sums``, the heat-flux runs; docs/dsmc_heatflux.md section 6):
+given its stored velocity v and clock G, a particle's velocity at time t is Gaussian with mean e v and
+variance var = cvar (1 - e^2) per component, e = F G, so its conditional moments are polynomials in
+F and G; their sums over the particles are combinations of ``tally_size(d)`` running sums of
+G^k v-products (``_tally``), which the loop updates when it moves particles i and j (old contributions
+out, new in). ``tally_moments`` turns them into the central T, <|V|^4> and heat flux in O(1) -- the
+same numbers as ``conditional_flux`` on a copy centred at the mean velocity at t, without a pass over N.
 """
 from __future__ import annotations
 
@@ -405,8 +413,162 @@ def rebase_clocks(s, F):
     _rebase(s, F, s.shape[1] - 1)
 
 
+def tally_size(d):
+    """Number of running sums of the ``sums`` option at dimension d: G^2, G^4, G v_c, G^3 v_c (d each),
+    G^2 v_c v_k (c <= k), G^4 |v|^2, G^3 |v|^2 v_c (d), G^4 |v|^4."""
+    return 4 + 3 * d + d * (d + 1) // 2
+
+
+@njit(cache=True, inline="always")
+def _tally_add(acc, s, p, d, g1, g2, g3, g4):
+    """Add particle p's terms to the running sums ``acc`` with the powers g1..g4 of its clock (times +-1)."""
+    ww = 0.0
+    for c in range(d):
+        ww += s[p, c] * s[p, c]
+    acc[0] += g2
+    acc[1] += g4
+    o = 2 + 2 * d
+    for c in range(d):
+        vc = s[p, c]
+        acc[2 + c] += g1 * vc
+        acc[2 + d + c] += g3 * vc
+        h = g2 * vc
+        for k in range(c, d):
+            acc[o] += h * s[p, k]
+            o += 1
+    acc[o] += g4 * ww
+    h = g3 * ww
+    for c in range(d):
+        acc[o + 1 + c] += h * s[p, c]
+    acc[o + 1 + d] += g4 * ww * ww
+
+
+@njit(cache=True, inline="always")
+def _tally(acc, s, p, d, sign):
+    """Particle p's terms at its own clock G = s[p, d], times ``sign`` (-1: remove, +1: add)."""
+    G = s[p, d]
+    G2 = G * G
+    _tally_add(acc, s, p, d, sign * G, sign * G2, sign * G2 * G, sign * G2 * G2)
+
+
+@njit(cache=True, inline="always")
+def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g):
+    """Replace in the running sums the terms of particles i and j at their old velocities ``oi``, ``oj``
+    and clocks Gi, Gj by those at their new velocities (rows i, j of ``s``) and common clock g = 1/F:
+    one update of each sum per attempt."""
+    g2 = g * g
+    g3 = g2 * g
+    g4 = g2 * g2
+    a2 = Gi * Gi
+    a3 = a2 * Gi
+    a4 = a2 * a2
+    b2 = Gj * Gj
+    b3 = b2 * Gj
+    b4 = b2 * b2
+    wi = 0.0
+    wj = 0.0
+    ui = 0.0
+    uj = 0.0
+    for c in range(d):
+        wi += s[i, c] * s[i, c]
+        wj += s[j, c] * s[j, c]
+        ui += oi[c] * oi[c]
+        uj += oj[c] * oj[c]
+    acc[0] += 2.0 * g2 - a2 - b2
+    acc[1] += 2.0 * g4 - a4 - b4
+    o = 2 + 2 * d
+    for c in range(d):
+        xi = s[i, c]
+        xj = s[j, c]
+        acc[2 + c] += g * (xi + xj) - Gi * oi[c] - Gj * oj[c]
+        acc[2 + d + c] += g3 * (xi + xj) - a3 * oi[c] - b3 * oj[c]
+        for k in range(c, d):
+            acc[o] += g2 * (xi * s[i, k] + xj * s[j, k]) - a2 * oi[c] * oi[k] - b2 * oj[c] * oj[k]
+            o += 1
+    acc[o] += g4 * (wi + wj) - a4 * ui - b4 * uj
+    for c in range(d):
+        acc[o + 1 + c] += g3 * (wi * s[i, c] + wj * s[j, c]) - a3 * ui * oi[c] - b3 * uj * oj[c]
+    acc[o + 1 + d] += g4 * (wi * wi + wj * wj) - a4 * ui * ui - b4 * uj * uj
+
+
+@njit(cache=True, inline="always")
+def _tally_all(s, d, acc):
+    for c in range(acc.shape[0]):
+        acc[c] = 0.0
+    for p in range(s.shape[0]):
+        _tally(acc, s, p, d, 1.0)
+
+
 @njit(cache=True)
-def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None, crn=None):
+def tally_rebase(s, dims, F, sums):
+    """Rebase the drag clocks (G_p *= F; the caller continues with F = 1) and recompute the running sums
+    ``sums`` of the ``sums`` option from scratch (one pass over N: no rounding carried over)."""
+    d = len(dims)
+    if F != 1.0:
+        _rebase(s, F, d)
+    _tally_all(s, d, sums)
+
+
+@njit(cache=True)
+def tally_moments(sums, dims, n, F, gamma, xi2):
+    """(T, <|V|^4>, <|V|^2 V_x / 2>) at time t (F = exp(-gamma (t - t_ref))) from the running sums of the
+    ``sums`` option: the conditional expectations of ``conditional_flux`` about the mean velocity
+    U = sum_p e_p v_p / n at t (y_p = e_p v_p - U; E|y + sd Z|^2 (y_x + sd Z_x) = y_x (|y|^2 + (d+2) var),
+    E|y + sd Z|^4 = |y|^4 + 2 (d+2) var |y|^2 + d (d+2) var^2, summed in closed form). O(1): no pass
+    over the particles, nothing moved."""
+    d = len(dims)
+    c = xi2 / (2.0 * gamma)
+    F2 = F * F
+    F3 = F2 * F
+    F4 = F2 * F2
+    Se2 = F2 * sums[0]                       # sum e^2
+    Se4 = F4 * sums[1]                       # sum e^4
+    oq = 2 + 2 * d
+    oc = oq + d * (d + 1) // 2
+    u = carray(_stack(dims, 1, np.float64), d)      # U
+    uM3 = 0.0                                       # U . sum e^2 m
+    uH = 0.0                                        # U . sum |m|^2 m
+    u2 = 0.0
+    for k in range(d):
+        u[k] = F * sums[2 + k] / n
+        u2 += u[k] * u[k]
+        uM3 += u[k] * F3 * sums[2 + d + k]
+        uH += u[k] * F3 * sums[oc + 1 + k]
+    W = 0.0                                         # sum |m|^2
+    uQx = 0.0                                       # U . sum m_x m
+    uQu = 0.0                                       # U Q U
+    o = oq
+    for a in range(d):
+        for b in range(a, d):
+            qab = F2 * sums[o]
+            o += 1
+            if a == b:
+                W += qab
+                uQu += u[a] * u[a] * qab
+            else:
+                uQu += 2.0 * u[a] * u[b] * qab
+            if a == 0:
+                uQx += u[b] * qab
+    R4 = F4 * sums[oc]                              # sum e^2 |m|^2
+    Hx = F3 * sums[oc + 1]                          # sum |m|^2 m_x
+    Y = F4 * sums[oc + 1 + d]                       # sum |m|^4
+    M1x = F * sums[2]
+    M3x = F3 * sums[2 + d]
+    sv = c * (n - Se2)                              # sum var
+    svv = c * c * (n - 2.0 * Se2 + Se4)             # sum var^2
+    y2 = W - n * u2                                 # sum |y|^2
+    T = (y2 + d * sv) / (n * d)
+    yx_y2 = Hx - 2.0 * uQx - u[0] * W + 2.0 * n * u[0] * u2
+    yx_v = c * (M1x - M3x) - u[0] * sv
+    qx = 0.5 * (yx_y2 + (d + 2) * yx_v) / n
+    y4 = Y + 4.0 * uQu - 4.0 * uH + 2.0 * u2 * W - 3.0 * n * u2 * u2
+    v_y2 = c * (W - R4) - 2.0 * c * (n * u2 - uM3) + u2 * sv     # sum var |y|^2 (U . sum m = n u2)
+    m4 = (y4 + 2.0 * (d + 2) * v_y2 + d * (d + 2) * svv) / n
+    return T, m4, qx
+
+
+@njit(cache=True)
+def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None, crn=None, sums=None):
     """Process n_att attempts on the particle state ``s`` (n, d+1) from time t (F = exp(-gamma (t - t_ref))),
     d = len(dims) (see ``dims``).
 
@@ -427,6 +589,13 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     runs differenced with common random numbers, dsmc/heatflux.py): IHS draws the uniform and the
     direction for sigma on every attempt, accepted or not, so that two states that accept differently
     keep drawing the same numbers for the same attempts (IMM draws a state-independent count anyway).
+
+    ``sums``: omitted or None (as above; pruned at compile time), or a float array of ``tally_size(d)``
+    running sums (a separate compilation; drag required, no shear): before particles i and j are moved
+    their terms (``_tally``) are taken out of the sums, and put back once they are moved (after the
+    collision, or after a rejected attempt's OU update). The particles, clocks and streams are those of
+    the compilation without ``sums`` (tested bit for bit), unless F falls below 1e-16 inside the chunk,
+    where the clocks are rebased early (G^4 must not overflow; ``Gas`` rebases long before).
     Returns (t, F, collisions, majorant exceedances, max |g| seen).
     """
     n = s.shape[0]
@@ -437,6 +606,8 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     else:
         assert s.shape[1] == d + 1
         thermo = gamma > 0.0 or xi2 > 0.0
+    if sums is not None:
+        assert shear is None and gamma > 0.0 and sums.shape[0] == 4 + 3 * d + d * (d + 1) // 2
     cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
     inv_rate = 1.0 / rate
     g = carray(_stack(dims, 1, np.float64), d)
@@ -445,6 +616,10 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     sig_v = carray(_stack(dims, 1, np.float64), d)
     ring_i = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
     ring_j = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
+    if sums is not None:
+        oi = carray(_stack(dims, 1, np.float64), d)
+        oj = carray(_stack(dims, 1, np.float64), d)
+        Gi = Gj = 1.0
     S = load(st, 0)
     Si = load(st, 4)
     for k in range(min(LOOKAHEAD, n_att)):
@@ -475,6 +650,16 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
                 if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
                     _rebase(s, F, d)
                     F = 1.0
+                if sums is not None:
+                    if F < 1e-16:                         # G^4 must stay finite: rebase, sums from scratch
+                        _rebase(s, F, d)
+                        F = 1.0
+                        _tally_all(s, d, sums)
+                    Gi = s[i, d]                          # i and j before the move: their terms go out
+                    Gj = s[j, d]                          # with the new ones in (_tally_pair)
+                    for c in range(d):
+                        oi[c] = s[i, c]
+                        oj[c] = s[j, c]
                 Finv = 1.0 / F
             if xi2 > 0.0:
                 for c in range(2 * d):
@@ -498,6 +683,8 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
                 u, S = uniform(S)
                 S = unit_vector(S, perp, d)
             if w * gmax >= gn:
+                if sums is not None:                      # moved by the bath, not collided
+                    _tally_pair(sums, s, i, j, d, oi, oj, Gi, Gj, Finv)
                 continue                                  # rejected attempt (thinning)
             if gn > gmax:
                 exceed += 1
@@ -529,6 +716,8 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             dv = f * sig_v[c]
             s[i, c] -= dv
             s[j, c] += dv
+        if sums is not None:                              # i and j at the clock 1/F: old terms out, new in
+            _tally_pair(sums, s, i, j, d, oi, oj, Gi, Gj, Finv)
         coll += 1
     store(st, 0, S)
     store(st, 4, Si)
