@@ -9,8 +9,15 @@ import sys
 
 import numpy as np
 
-from imm_ns.dsmc.simulate import SimParams, Simulation
+from imm_ns.dsmc.driver import measure
+from imm_ns.dsmc.measurements import A2
+from imm_ns.dsmc.params import SimParams
 from imm_ns.files import atomic_write
+
+
+def _flat(body):
+    v = body["values"]["a2"]
+    return {**body, "a2": v["value"], "a2_err": v["error"], "a2_theory": v["theory"]}
 
 
 def main():
@@ -18,10 +25,10 @@ def main():
     n, samples = (5000, 300) if quick else (20000, 1500)
     rows = []
     for dt in (0.4, 0.2, 0.1, 0.05):
-        r = Simulation(SimParams("imm", 3, 0.5, 0.62, 0.5, particles=n, seed=21, scheme="split", dt=dt)).run(
-            max_samples=samples)
+        r = _flat(measure(A2(SimParams("imm", 3, 0.5, 0.62, 0.5, particles=n, seed=21, scheme="split", dt=dt),
+                             {"samples": samples})))
         rows.append(("split", dt, r))
-    r = Simulation(SimParams("imm", 3, 0.5, 0.62, 0.5, particles=n, seed=21)).run(max_samples=samples)
+    r = _flat(measure(A2(SimParams("imm", 3, 0.5, 0.62, 0.5, particles=n, seed=21), {"samples": samples})))
     rows.append(("exact", 0.0, r))
     theory = r["a2_theory"]
     dts = np.array([dt for s, dt, _ in rows if s == "split"])

@@ -111,8 +111,14 @@ if __name__ == "__main__":
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--resim", action="store_true")
     a = ap.parse_args()
+    from imm_ns.errors import SweepInterrupted
     if a.validate:
-        sys.exit(0 if validate(a.cache, a.workers, a.resim) else 1)
+        try:
+            ok = validate(a.cache, a.workers, a.resim)
+        except SweepInterrupted as exc:      # Ctrl-C: every checkpoint kept, the same command resumes
+            print(f"dsmc_heat: {exc}", file=sys.stderr)
+            sys.exit(130)
+        sys.exit(0 if ok else 1)
     if a.ihs:
         sys.exit(ihs_report(a.cache))
     benchmark()

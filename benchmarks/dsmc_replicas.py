@@ -14,7 +14,9 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from imm_ns.dsmc.simulate import SimParams, Simulation
+from imm_ns.dsmc.driver import measure
+from imm_ns.dsmc.measurements import A2
+from imm_ns.dsmc.params import SimParams
 from imm_ns.files import atomic_write
 
 N = 10_000
@@ -22,8 +24,8 @@ N = 10_000
 
 def one(args):
     d, alpha, xi, seed, samples = args
-    r = Simulation(SimParams("imm", d, alpha, xi, 0.5, 0.5, particles=N, seed=seed)).run(max_samples=samples)
-    return r["a2"], r["a2_err"], r["a2_theory"]
+    v = measure(A2(SimParams("imm", d, alpha, xi, 0.5, 0.5, particles=N, seed=seed), {"samples": samples}))["values"]["a2"]
+    return v["value"], v["error"], v["theory"]
 
 
 def main():

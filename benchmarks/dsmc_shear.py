@@ -17,9 +17,37 @@ import time
 import numpy as np
 
 from imm_ns.dsmc import kernel
+from imm_ns.dsmc.driver import measure
+from imm_ns.dsmc.gas import particle_state, shear_state
+from imm_ns.dsmc.measurements import Eta
+from imm_ns.dsmc.measurements.shear import eta_theory
+from imm_ns.dsmc.params import SimParams, thermostat
 from imm_ns.dsmc.rng import seed_state
-from imm_ns.dsmc.shear import eta_to_accuracy, measure_eta, shear_state
-from imm_ns.dsmc.simulate import SimParams, particle_state, thermostat
+
+
+def measure_eta(p, samples):
+    """One shear-flow point (the Eta measurement, in memory), its result flattened for the tables below."""
+    t0 = time.perf_counter()
+    m = Eta(p, {"samples": samples})
+    r = measure(m)
+    v = r["values"]["eta"]
+    out = {**r, "eta": v["value"], "eta_err": v["error"], "theory": v["theory"],
+           "z": (v["value"] - v["theory"]) / v["error"], "wall_s": time.perf_counter() - t0}
+    if "theory_at_xi_reached" in r:
+        out["z_at_xi_reached"] = (v["value"] - r["theory_at_xi_reached"]) / v["error"]
+    return out
+
+
+def eta_to_accuracy(p, rel):
+    """eta* to a relative standard error ``rel`` (the Eta measurement's accuracy rule)."""
+    t0 = time.perf_counter()
+    th = eta_theory(p)
+    m = Eta(p, {"accuracy": rel * th})
+    r = measure(m)
+    v = r["values"]["eta"]
+    return {"eta": v["value"], "eta_err": v["error"], "theory": th, "z": (v["value"] - th) / v["error"],
+            "samples_per_run": min(len(x.Ts) for x in m.runs), "collisions": r["collisions"],
+            "wall_s": time.perf_counter() - t0}
 
 
 def time_to_accuracy(particles, rel, repeats, seed):
@@ -38,7 +66,7 @@ def time_to_accuracy(particles, rel, repeats, seed):
 def throughput(n, chunks, seed):
     """Collisions/s of exact_chunk with shear on (a* = 0.2) and off, IMM d = 3, alpha = 0.5, xi*_s = 1, on
     states relaxed alike, alternating chunks in the same process (kernel alone, then + measurement)."""
-    from imm_ns.dsmc.shear import conditional_stress
+    from imm_ns.dsmc.kernel import conditional_stress
     d = 3
     p = SimParams("imm", d, 0.5, 1.0, 0.5, 0.5, particles=n, seed=seed)
     gamma, xi2 = thermostat(p)

@@ -2,15 +2,16 @@
 numbers alone, in the same run. Run: python benchmarks/dsmc_throughput.py [--quick]"""
 import time
 
-from imm_ns.dsmc.simulate import SimParams, Simulation
+from imm_ns.dsmc.measurements import A2
+from imm_ns.dsmc.params import SimParams
 
 
 def rng_floor(sim, chunks, accepted):
     """Time to draw exactly the random numbers of `chunks` chunks of `sim` (same generator, nothing else)."""
     from imm_ns.dsmc import kernel
     from imm_ns.dsmc.rng import seed_state
-    p, n, d = sim.p, sim.p.particles, sim.p.d
-    k = n if p.model == "imm" else max(1, int(n / sim.p_acc))
+    p, n, d = sim.params, sim.params.particles, sim.params.d
+    k = n if p.model == "imm" else max(1, int(n / sim.gas.p_acc))
     st = seed_state(123, 8)
     kernel.random_floor(st, kernel.dims(d), 10, 10, n, sim.xi2 > 0, p.model == "ihs")
     t0 = time.perf_counter()
@@ -29,16 +30,19 @@ def main():
     print("|---|---|---|---|---|---|")
     for model in ("imm", "ihs"):
         for n in sizes:
-            sim = Simulation(SimParams(model, 3, 0.5, 0.62, 0.5, particles=n, seed=1))
-            sim.run(max_samples=3)                      # compile + warm up + settle p_acc
+            sim = A2(SimParams(model, 3, 0.5, 0.62, 0.5, particles=n, seed=1))
+            sim.start()
+            sim.warmup()
+            for _ in range(3):                          # warm up + settle p_acc
+                sim.step()
             c0, chunks = sim.collisions, 6 if n >= 10**6 else 30
             t0 = time.perf_counter()
             for _ in range(chunks):
-                sim._chunk()
+                sim.step()
             el = time.perf_counter() - t0
             coll = sim.collisions - c0
             floor = rng_floor(sim, chunks, coll)
-            print(f"| {model.upper()} | {n:.0e} | {coll / el:.3g} | {coll / (chunks * (n if model == 'imm' else int(n / sim.p_acc))):.2f} "
+            print(f"| {model.upper()} | {n:.0e} | {coll / el:.3g} | {coll / (chunks * (n if model == 'imm' else int(n / sim.gas.p_acc))):.2f} "
                   f"| {coll / floor:.3g} /s | {el / floor:.2f} |")
 
 

@@ -6,8 +6,9 @@ Run: python benchmarks/dsmc_validation.py [--workers 2]
 """
 import sys
 
-from imm_ns.dsmc.simulate import SimParams
-from imm_ns.dsmc.sweep import run_points, stopping_rule
+from imm_ns.dsmc.measurements import A2
+from imm_ns.dsmc.params import SimParams
+from imm_ns.dsmc.sweep import run_points
 from imm_ns.files import atomic_write
 
 
@@ -16,7 +17,9 @@ def main():
     pts = [SimParams("imm", d, a, xi, 0.5, 0.5, particles=100_000, seed=1000 + k)
            for k, (a, d, xi) in enumerate((a, d, xi) for a in (0.2, 0.5, 0.8) for d in (2, 3) for xi in (0.62, 1.0))]
     pts += [SimParams("ihs", 3, a, 0.62, 0.5, 0.5, particles=100_000, seed=2000 + k) for k, a in enumerate((0.2, 0.5, 0.8))]
-    res = run_points(pts, stopping_rule(accuracy=1e-4), workers=workers)
+    outs = run_points([A2(p, {"accuracy": 1e-4}) for p in pts], workers=workers, report=lambda l: print(l, file=sys.stderr))
+    res = [{**o.entry, "a2": o.entry["values"]["a2"]["value"], "a2_err": o.entry["values"]["a2"]["error"],
+            "a2_theory": o.entry["values"]["a2"]["theory"]} for o in outs]
     print("| model | d | alpha | xi*_s | a2 (DSMC) | theory | (DSMC - theory)/sigma | within 2 sigma | N | collisions | wall s |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     lines = ["model,d,alpha,xi,a2,a2_err,a2_theory,z,collisions,wall_s"]
@@ -31,4 +34,9 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    from imm_ns.errors import SweepInterrupted
+    try:
+        main()
+    except SweepInterrupted as exc:          # Ctrl-C: every checkpoint kept, the same command resumes
+        print(f"dsmc_validation: {exc}", file=sys.stderr)
+        sys.exit(130)

@@ -3,11 +3,9 @@ from imm_ns.dsmc.measurements import A2
 
 
 def measure(m):
-    """Start ``m``, step it until its stopping rule holds, and return it (the driver without the store)."""
-    m.start()
-    m.warmup()
-    while not m.done():
-        m.step()
+    """Run ``m`` in memory (``driver.measure``) and return the measurement itself."""
+    from imm_ns.dsmc.driver import measure as run
+    run(m)
     return m
 
 

@@ -147,6 +147,16 @@ def _duration(s):
     return f"{s:.0f} s" if s < 120 else (f"{s / 60:.1f} min" if s < 7200 else f"{s / 3600:.1f} h")
 
 
+def measure(m):
+    """Run ``m`` to its stopping rule in memory (no store, no checkpoint, no lock) and return its result
+    body: for studies and benchmarks that need the run itself, not a stored point."""
+    m.start()
+    m.warmup()
+    while not m.done():
+        m.step()
+    return m.result()
+
+
 def run(m, folder=None, resim=False, progress=False, on_wait=None, stop_after_steps=None):
     """Run the measurement ``m`` of one point to its stopping rule, or read its stored result.
 
