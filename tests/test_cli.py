@@ -10,9 +10,9 @@ from click.testing import CliRunner
 
 from imm_ns.figures import records
 from imm_ns.cli import main
-from imm_ns.figures.evaluate import evaluate
+from imm_ns.figures.kinds import evaluate
 from imm_ns.figures.records import read_csv
-from imm_ns.figures.scene import builtin_names, find_config, load_scene
+from imm_ns.figures.kinds import builtin_names, find_config, load_scene
 
 from imm_ns.studies.golden import SHIPPED_GOLDEN as GOLDEN
 
@@ -63,7 +63,7 @@ def test_plot_custom_config(tmp_path):
 @pytest.mark.parametrize("args,needles", [
     (["plot", "fig9"], ["unknown figure 'fig9'", "fig1"]),
     (["plot"], ["name a figure"]),
-    (["plot", "--config", "nope.yaml"], ["nope.yaml: cannot read config"]),
+    (["plot", "--config", "nope.yaml"], ["--config: no such file: nope.yaml", "imm-ns config NAME"]),
 ])
 def test_plot_bad_input_writes_nothing(tmp_path, args, needles):
     out = tmp_path / "out"

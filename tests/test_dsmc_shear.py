@@ -279,8 +279,8 @@ def test_fig3_dsmc_symbols_are_shipped_and_agree_with_the_theory(monkeypatch):
     (exact), and its z's calibrated (mean z^2 < 2.2); IHS reported against (b1)."""
     import numpy as np
 
-    from imm_ns.figures.evaluate import evaluate
-    from imm_ns.figures.scene import load_builtin
+    from imm_ns.figures.kinds import evaluate
+    from imm_ns.figures.kinds import load_builtin
     monkeypatch.setattr(Eta, "step", lambda *a, **k: pytest.fail("simulated"))
     cols, meta = evaluate(load_builtin("fig3"), sim="cache")
     zs = []

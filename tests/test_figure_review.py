@@ -14,7 +14,8 @@ import pytest
 
 from imm_ns.errors import InputError
 from imm_ns.figures.records import read_csv
-from imm_ns.figures.scene import load_builtin, parse_scene
+from imm_ns.figures.kinds import load_builtin
+from imm_ns.figures.kinds import parse_config
 from imm_ns.studies.golden import SHIPPED_GOLDEN as GOLDEN
 
 ALPHA_FIGURES = ("fig1", "fig2", "fig3", "fig4", "fig5", "fig6")
@@ -24,7 +25,7 @@ FIGURES = Path(__file__).resolve().parents[1] / "figures"
 def drawn(name, columns=None, scene=None):
     """(figure, scene) of a shipped figure drawn from its golden CSV, laid out as when saved."""
     from imm_ns.figures.draw import render
-    from imm_ns.figures.unsteady_scene import render_unsteady
+    from imm_ns.figures.draw_unsteady import render_unsteady
     scene = scene or load_builtin(name)
     columns = columns if columns is not None else read_csv(GOLDEN / f"{name}.csv")[0]
     fig = render_unsteady(scene, columns) if getattr(scene, "kind", "alpha") == "unsteady" else render(scene, columns)
@@ -162,7 +163,7 @@ def test_drawing_options_are_checked_in_one_line(change, needle):
     base = {"figure": "t", "params": {"q": 0.5, "beta": 0.5, "xi": 0.62}, "alpha": {"start": 0, "stop": 1, "num": 11},
             "panels": [{"d": 3}], "series": [{"model": "imm", "quantity": "a2"}]}
     with pytest.raises(InputError) as exc:
-        parse_scene({**base, **change}, "t.yaml")
+        parse_config({**base, **change}, "t.yaml")
     assert needle in str(exc.value) and "\n" not in str(exc.value)
 
 

@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from imm_ns.cli import main
-from imm_ns.figures.scene import find_config
+from imm_ns.figures.kinds import find_config
 
 BASE = yaml.safe_load(find_config("fig3").read_text())
 BASE["alpha"]["num"] = 5

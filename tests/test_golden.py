@@ -10,7 +10,7 @@ import numpy as np
 
 from imm_ns.studies.golden import check_all
 from imm_ns.figures.records import compare, read_csv, write_csv
-from imm_ns.figures.scene import builtin_names
+from imm_ns.figures.kinds import builtin_names
 
 from imm_ns.studies.golden import SHIPPED_GOLDEN as GOLDEN  # Fig. 1's DSMC results ship with the package too
 
@@ -58,7 +58,7 @@ def test_golden_files_have_full_precision_and_metadata():
 def test_fig1_says_when_its_error_bars_hide_under_the_symbols():
     """Fig. 1's DSMC errors (~5e-5) are below a pixel: the PNG says so, and does not once they are visible."""
     from imm_ns.figures.draw import render
-    from imm_ns.figures.scene import load_builtin
+    from imm_ns.figures.kinds import load_builtin
     cols, _ = read_csv(GOLDEN / "fig1.csv")
     scene = load_builtin("fig1")
 
@@ -77,7 +77,7 @@ def test_trajectory_columns_compare_to_the_integrators_accuracy_only():
     cols, _ = read_csv(GOLDEN / "fig7.csv")
     from imm_ns.figures.records import column_atol
     from imm_ns.figures.unsteady_scene import TRAJECTORY_ATOL, evaluate_unsteady
-    from imm_ns.figures.scene import load_builtin
+    from imm_ns.figures.kinds import load_builtin
     _, meta = evaluate_unsteady(load_builtin("fig7"), sim="off")
     tol = column_atol(meta)
     traj = "traj_d3_theta0.5_T100_a-0.1_a2"

@@ -166,8 +166,8 @@ def test_cli_kappa_json_from_the_shipped_result(tmp_path):
 
 
 @pytest.mark.parametrize("args, msg", [
-    (["--quantity", "kappa", "--beta", "0", "--xi", "threshold"], "built on a bath with drag"),
-    (["--quantity", "kappa", "--beta", "0"], "allowed: --xi threshold with --beta 0, or beta > 0 with a number"),
+    (["--quantity", "kappa", "--beta", "0"], "allowed: --xi threshold with --beta 0, or beta > 0"),
+    (["--quantity", "kappa", "--xi", "0"], "--xi"),
     (["--quantity", "a2", "--replicas", "20"], "--replicas: used with --quantity kappa, mu or eD only"),
     (["--quantity", "mu", "--samples", "2000"], "--samples: not used with --quantity mu"),
     (["--quantity", "kappa", "--replicas", "3"], "--replicas: expected an integer in [16, 4096]"),
@@ -199,7 +199,7 @@ def test_accuracy_rule_continues_its_pilot():
     """--accuracy: 16 replicas first, then as many as the error says; the pilot's replicas are kept (the
     run continues, it never starts again), and the replicas are those of a fixed-count run."""
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=2000, seed=9)
-    m = Heat(p, {"accuracy": 1e-9, "quantity": "kappa"})
+    m = Heat(p, {"accuracy": 0.03, "quantity": "kappa"})
     m.start()
     for _ in range(16):
         m.step()

@@ -15,10 +15,11 @@ from click.testing import CliRunner
 
 import isolate
 from imm_ns import files as records
-from imm_ns.figures import scene as scene_mod
+from imm_ns.figures import kinds as scene_mod
 from imm_ns.cli import main
 from imm_ns.errors import InputError, OutputError
-from imm_ns.figures.scene import find_config, load_scene, parse_scene
+from imm_ns.figures.kinds import find_config, load_scene
+from imm_ns.figures.kinds import parse_config
 
 TEXT = find_config("fig3").read_text().split("# DSMC symbols")[0]   # theory only: the grid may change
 BASE = yaml.safe_load(TEXT)
@@ -191,15 +192,15 @@ def test_dev_zero_is_refused_in_bounded_memory_and_time(tmp_path):
 ])
 def test_size_limits(change, needle):
     with pytest.raises(InputError) as exc:
-        parse_scene(small(**change), "f.yaml")
+        parse_config(small(**change), "f.yaml")
     assert needle in str(exc.value) and str(exc.value).startswith("f.yaml: ")
 
 
 def test_limits_allow_the_largest_ordinary_figures():
-    s = parse_scene(small(alpha={"start": 0, "stop": 1, "num": 100_000}), "f.yaml")
+    s = parse_config(small(alpha={"start": 0, "stop": 1, "num": 100_000}), "f.yaml")
     assert len(s.alpha) == 100_000
     many = [{"model": "imm", "quantity": "eta_ratio", "column": f"c{k}"} for k in range(32)]
-    s = parse_scene(small(panels=[{"d": 2 + k} for k in range(8)], series=many,
+    s = parse_config(small(panels=[{"d": 2 + k} for k in range(8)], series=many,
                           alpha={"start": 0, "stop": 1, "num": 7000}), "f.yaml")
     assert len(s.columns()) == 256
 
@@ -215,15 +216,15 @@ def test_deeply_nested_mathtext_label(tmp_path):
                    "allowed: at most 10")
     assert not (tmp_path / "out").exists()
     with pytest.raises(InputError, match="nested 15 deep"):
-        parse_scene(small(panels=[{"d": 2, "label": "$" + "\\left(" * 15 + "x" + "\\right)" * 15 + "$"}]), "f")
-    assert parse_scene(small(panels=[{"d": 2, "label": "$" + "{" * 10 + "x" + "}" * 10 + "$"}]), "f")
+        parse_config(small(panels=[{"d": 2, "label": "$" + "\\left(" * 15 + "x" + "\\right)" * 15 + "$"}]), "f")
+    assert parse_config(small(panels=[{"d": 2, "label": "$" + "{" * 10 + "x" + "}" * 10 + "$"}]), "f")
 
 
 def test_draw_turns_a_mathtext_recursion_into_an_input_error():
     """Behind the scene check (a Scene built in Python): RecursionError was not caught."""
-    from imm_ns.figures.draw import png_bytes
-    from imm_ns.figures.evaluate import evaluate
-    s = parse_scene(small(), "f.yaml")
+    from imm_ns.figures.kinds import png_bytes
+    from imm_ns.figures.kinds import evaluate
+    s = parse_config(small(), "f.yaml")
     cols = evaluate(s)[0]
     s = dataclasses.replace(s, ylabel="$" + "{" * 60 + "x" + "}" * 60 + "$")
     with pytest.raises(InputError, match="f.yaml: cannot draw the figure: a label nests too deeply"):
@@ -232,7 +233,7 @@ def test_draw_turns_a_mathtext_recursion_into_an_input_error():
 
 def test_label_length():
     with pytest.raises(InputError, match=r"series\[0\].label: 201 characters; allowed: at most 200"):
-        parse_scene(small(series=[{"model": "imm", "quantity": "a2", "label": "x" * 201}]), "f")
+        parse_config(small(series=[{"model": "imm", "quantity": "a2", "label": "x" * 201}]), "f")
 
 
 def _with_range(tmp_path, key, value):
@@ -278,15 +279,15 @@ def test_figure_range_limits_draw_cleanly(tmp_path, key, value):
 def test_a_figure_too_small_for_its_legend_is_one_error(tmp_path):
     """32 legend entries in the default 2.9 in: constrained layout collapsed (a warning, then the
     PNG anyway; with 8 panels at 0.5 in matplotlib spun for minutes)."""
-    from imm_ns.figures.draw import png_bytes
-    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.kinds import png_bytes
+    from imm_ns.figures.kinds import evaluate
     data = small(panels=[{"d": 2}],
                  series=[{"model": "imm", "quantity": "eta_ratio", "q": 0.01 * k, "column": f"c{k}"} for k in range(32)])
-    s = parse_scene(data, "f.yaml")
+    s = parse_config(data, "f.yaml")
     with pytest.raises(InputError, match=r"f.yaml: cannot draw the figure: the figure \(3.4 x 2.9 in\) is too small "
                                          r"for its 1 panel\(s\), labels and legend \(32 entries\)"):
         png_bytes(s, evaluate(s)[0])
-    tiny = dataclasses.replace(parse_scene(small(panels=[{"d": 2 + k} for k in range(8)]), "f"), figsize=(0.5, 0.5))
+    tiny = dataclasses.replace(parse_config(small(panels=[{"d": 2 + k} for k in range(8)]), "f"), figsize=(0.5, 0.5))
     t = time.perf_counter()
     with pytest.raises(InputError, match="too small"):
         png_bytes(tiny, evaluate(tiny)[0])

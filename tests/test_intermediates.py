@@ -14,35 +14,43 @@ import numpy as np
 import pytest
 
 from imm_ns.models import ihs, imm
+from imm_ns.models.imm import steady as imm_steady, transport as imm_transport
 from imm_ns.models.numerics import PoleWarning
 from imm_ns.models.transport import coefficients
 
 VARIANTS = {"imm": ("derived", "printed", "E1", "E2"), "ihs": ("derived", "printed", "E3", "E4")}
 
 
-def _count_calls(monkeypatch, module):
+def _count_calls(monkeypatch, modules):
+    """Wrap every function of alpha defined in ``modules`` by a counter, in every one of their namespaces
+    (imm.transport calls the functions it imported from imm.steady by their names there)."""
     calls = collections.Counter()
-    for name, f in list(vars(module).items()):
-        if (callable(f) and getattr(f, "__module__", None) == module.__name__
-                and next(iter(inspect.signature(f).parameters), None) == "alpha"):   # functions of alpha
-            def wrapper(*args, _f=f, _name=name, **kwargs):
-                calls[_name] += 1
-                return _f(*args, **kwargs)
-            monkeypatch.setattr(module, name, wrapper)
+    names = {m.__name__ for m in modules}
+    wrapped = {}
+    for module in modules:
+        for name, f in list(vars(module).items()):
+            if (callable(f) and getattr(f, "__module__", None) in names
+                    and next(iter(inspect.signature(f).parameters), None) == "alpha"):   # functions of alpha
+                if id(f) not in wrapped:
+                    def wrapper(*args, _f=f, _name=f.__name__, **kwargs):
+                        calls[_name] += 1
+                        return _f(*args, **kwargs)
+                    wrapped[id(f)] = wrapper
+                monkeypatch.setattr(module, name, wrapped[id(f)])
     return calls
 
 
 @pytest.mark.parametrize("model,variant,xi", [(m, v, x) for m in ("imm", "ihs") for v, x in
                                               itertools.product(VARIANTS[m], (1.0, "threshold"))])
 def test_each_intermediate_evaluated_once(monkeypatch, model, variant, xi):
-    module = imm if model == "imm" else ihs
+    modules = (imm_steady, imm_transport) if model == "imm" else (ihs,)   # imm: a package of two modules
     alpha = np.linspace(0, 1, 11)
     beta = 0.0 if xi == "threshold" else 0.5
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PoleWarning)
         want = coefficients(model, alpha, d=3, q=0.5, beta=beta, xi=xi, variant=variant)
         with monkeypatch.context() as m:
-            calls = _count_calls(m, module)
+            calls = _count_calls(m, modules)
             got = coefficients(model, alpha, d=3, q=0.5, beta=beta, xi=xi, variant=variant)
     allowed = collections.Counter()
     if model == "ihs" and xi == "threshold":

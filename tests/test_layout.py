@@ -170,7 +170,7 @@ def test_every_point_run_and_replica_has_its_own_stream():
     state with the same streams, and the d = 2 and 3 panels shared their seeds.)"""
     from imm_ns.dsmc.rng import child_seed, seed_state
     from imm_ns.figures import simulated
-    from imm_ns.figures.scene import builtin_names, load_builtin
+    from imm_ns.figures.kinds import builtin_names, load_builtin
     points = {}
     for name in builtin_names():
         for m in simulated.points(load_builtin(name)):
@@ -195,7 +195,7 @@ def test_a_shear_point_seeds_its_runs_apart():
     streams, and so do the same runs of the neighbouring point of the same series."""
     from imm_ns.dsmc.measurements import Eta
     from imm_ns.figures import simulated
-    from imm_ns.figures.scene import load_builtin
+    from imm_ns.figures.kinds import load_builtin
     pts = [m for m in simulated.points(load_builtin("fig3")) if m.params.model == "imm" and m.params.d == 2][:2]
     states = []
     for m in pts:

@@ -25,6 +25,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 PROBE_S = 8.0                   # seconds a long command runs before it is interrupted
+STOP_S = 180.0                  # seconds it may take to stop after that
 LONG = ("imm-ns accuracy", "python benchmarks/", "--quantity kappa", "--quantity mu", "--quantity eD")
 
 
@@ -119,12 +120,12 @@ def _run(cmd, env, cwd):
             os.killpg(proc.pid, signal.SIGKILL)
             raise
         os.killpg(proc.pid, signal.SIGINT)
-        try:
-            out, err = proc.communicate(timeout=60)
+        try:                            # a first numba compile (LLVM) does not see Ctrl-C until it ends: up
+            out, err = proc.communicate(timeout=STOP_S)   # to a minute or two on a loaded machine
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             out, err = proc.communicate()
-            pytest.fail(f"{cmd}: did not stop within 60 s of Ctrl-C")
+            pytest.fail(f"{cmd}: did not stop within {STOP_S:g} s of Ctrl-C")
         return proc.returncode, out, err, True
     return proc.returncode, out, err, False
 

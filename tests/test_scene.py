@@ -5,7 +5,8 @@ import pytest
 import yaml
 
 from imm_ns.errors import InputError
-from imm_ns.figures.scene import find_config, load_scene, parse_scene
+from imm_ns.figures.kinds import find_config, load_scene
+from imm_ns.figures.kinds import parse_config
 
 BASE = yaml.safe_load(find_config("fig3").read_text())
 
@@ -29,7 +30,7 @@ CASES = [
     (("params", "beta"), -1, "beta: expected a number >= 0"),
     (("params", "xi"), "lots", "xi: expected a number"),
     (("params", "xi"), 0.01, None),        # below threshold: detected when evaluated
-    (("params", "beta"), 0.0, "beta = 0 (stochastic thermostat) fixes xi"),
+    (("params", "beta"), 0.0, "beta = 0 (the stochastic thermostat, no drag) fixes xi"),
     (("alpha", "start"), -0.1, "alpha must lie in [0, 1]"),
     (("alpha", "stop"), 1.5, "alpha must lie in [0, 1]"),
     (("alpha", "num"), 0, "empty alpha grid"),
@@ -56,12 +57,12 @@ CASES = [
 def test_bad_config_is_one_line_error(path, value, message):
     data = _with(path, value)
     if message is None:
-        from imm_ns.figures.evaluate import evaluate
+        from imm_ns.figures.kinds import evaluate
         with pytest.raises(InputError, match="no steady state") as exc:
-            evaluate(parse_scene(data, "fig3.yaml"))
+            evaluate(parse_config(data, "fig3.yaml"))
     else:
         with pytest.raises(InputError) as exc:
-            parse_scene(data, "fig3.yaml")
+            parse_config(data, "fig3.yaml")
         assert message in str(exc.value)
     assert str(exc.value).startswith("fig3.yaml") or "no steady state" in str(exc.value)
     assert "\n" not in str(exc.value)
@@ -71,9 +72,9 @@ def test_yaml_1e_minus_3_is_a_number():
     """PyYAML reads 1e-3 as a string (YAML 1.1); it is accepted as the number meant."""
     data = yaml.safe_load("x: 1e-3")
     assert data["x"] == "1e-3"
-    scene = parse_scene(_with(("params", "xi"), "2e0"), "f.yaml")
+    scene = parse_config(_with(("params", "xi"), "2e0"), "f.yaml")
     assert scene.series_params(scene.series[0], 2).xi == 2.0
-    scene = parse_scene(_with(("alpha", "stop"), "1e-0"), "f.yaml")
+    scene = parse_config(_with(("alpha", "stop"), "1e-0"), "f.yaml")
     assert scene.alpha[-1] == 1.0
 
 
@@ -99,7 +100,7 @@ def test_bad_mathtext_names_the_label(tmp_path):
     from click.testing import CliRunner
 
     from imm_ns.cli import main
-    from imm_ns.figures.scene import find_config
+    from imm_ns.figures.kinds import find_config
     cfg = tmp_path / "bad.yaml"
     cfg.write_text(find_config("fig3").read_text().replace('label: "(a) $d=2$"', 'label: "(a) $d=\\\\frac{2$"'))
     assert "frac" in cfg.read_text()
@@ -116,7 +117,7 @@ def test_unsafe_yaml_tag_is_refused(tmp_path):
 
 
 def test_every_shipped_config_parses():
-    from imm_ns.figures.scene import builtin_names
+    from imm_ns.figures.kinds import builtin_names
     for name in builtin_names():
         scene = load_scene(find_config(name))
         assert scene.name == name == scene.output
@@ -128,7 +129,9 @@ def test_fig2_has_difference_insets_and_bad_insets_are_one_line_errors():
 
     import yaml
 
-    from imm_ns.figures.scene import find_config, load_builtin, parse_scene
+    from imm_ns.figures.kinds import find_config, load_builtin
+
+    from imm_ns.figures.kinds import parse_config
     scene = load_builtin("fig2")
     assert all(p.inset is not None and (p.inset.a, p.inset.b) == (2, 1) for p in scene.panels)
     assert scene.series[2].quantity == "Delta_quadratic" and scene.series[1].quantity == "Delta"
@@ -140,9 +143,9 @@ def test_fig2_has_difference_insets_and_bad_insets_are_one_line_errors():
         bad = copy.deepcopy(raw)
         bad["panels"][0]["inset"] = inset
         with pytest.raises(InputError) as exc:
-            parse_scene(bad, "fig2.yaml")
+            parse_config(bad, "fig2.yaml")
         assert needle in str(exc.value) and "panels[0].inset" in str(exc.value)
     bad = copy.deepcopy(raw)
     bad["axes"]["legend"] = "somewhere"
     with pytest.raises(InputError, match="axes.legend: unknown location"):
-        parse_scene(bad, "fig2.yaml")
+        parse_config(bad, "fig2.yaml")

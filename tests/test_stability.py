@@ -188,8 +188,8 @@ def test_figures_draw_a_gap_at_poles():
     from pathlib import Path
 
     from imm_ns.figures.draw import break_at_poles, render
-    from imm_ns.figures.evaluate import evaluate
-    from imm_ns.figures.scene import load_scene
+    from imm_ns.figures.kinds import evaluate
+    from imm_ns.figures.kinds import load_scene
     scene = load_scene(Path(__file__).parents[1] / "examples" / "free_cooling.yaml")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PoleWarning)

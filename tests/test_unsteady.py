@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from scipy.integrate import solve_ivp
 
 from imm_ns.models import imm
-from imm_ns.unsteady import solver as unsteady
+from imm_ns import unsteady
 from imm_ns.unsteady import equations as eq
 from imm_ns.cli import main
 from imm_ns.errors import InputError
@@ -539,13 +539,14 @@ def test_each_xi_gets_its_value_whatever_else_is_in_the_list():
     (("--d", "3", "--alpha", "1", "--q", "100", "--theta", "1e-6", "--xi", "1"), "allowed: 1e-100 <= xi*_s"),
     (("--d", "3", "--alpha", "0.5", "--q", "100", "--theta", "100", "--xi", "5.07e232"), "here theta <= "),
     (("--d", "3", "--alpha", "0.5", "--q", "50", "--theta", "1000", "--xi", "xi_s"), "outside the domain"),
+    (("--d", "3", "--alpha", "0.5", "--q", "5e-324", "--theta", "0.5", "--xi", "1"), "allowed: q = 0 or 1e-300"),
 ])
 def test_steady_point_outside_the_domain_is_one_line(args, needle):
     """Findings 2 and 3: OverflowError, ZeroDivisionError and LinAlgError tracebacks, and a steady row of NaN marked
     valid (q = 50, theta = 1000: xi*_s = 2e168, whose mu*, e*_D underflow): xi*_s(theta) is now kept in
     [1e-100, 1e100] (the steady module's bound, docs/stability.md) and the error names the theta that is allowed."""
     r = CliRunner().invoke(main, ["table", "--model", "imm", *args])
-    _one_line(r, "theta: xi*_s(theta)", needle)
+    _one_line(r, needle, "q: " if "5e-324" in args else "theta: xi*_s(theta)")
 
 
 def test_tiny_xi_s_is_refused_before_any_warning():
@@ -696,13 +697,25 @@ def test_xi_s_1e99_against_three_integrators():
     pts = [1e-5 * xs, 0.5 * xs]
     got = unsteady.normal_solution(pts, 3, 32.0, 0.5, 500.0)["eta"]
     for method in ("Radau", "LSODA", "DOP853"):
-        assert rel_err(got, _eta_in_log(3, 32.0, 0.5, 500.0, pts, method)) < 1e-8, method
+        assert rel_err(got, _eta_in_log(3, 32.0, 0.5, 500.0, pts, method), 1e-300) < 1e-8, method
 
 
 @pytest.mark.slow
 def test_xi_s_1e99_against_mpmath():
-    """The same against mpmath.odefun (20 digits; about 2.5 minutes): measured 3e-12 (12 digits compared)."""
+    """The same against mpmath.odefun (20 digits; about 2.5 minutes): measured 1.9e-14."""
     xs = unsteady.steady_point(3, 32.0, 0.5, 500.0)
     pts = [1e-5 * xs, 0.5 * xs]
     got = unsteady.normal_solution(pts, 3, 32.0, 0.5, 500.0)["eta"]
-    assert rel_err(got, _eta_in_log(3, 32.0, 0.5, 500.0, pts, "mpmath")) < 1e-11
+    assert rel_err(got, _eta_in_log(3, 32.0, 0.5, 500.0, pts, "mpmath"), 1e-300) < 1e-12
+
+
+def test_small_positive_q_tends_to_q0():
+    """q -> 0+ at theta = 0.01 (every q = 0 rate positive): the values tend to those of q = 0, down to q = 1e-300
+    (the panel [-3e20, -52] once ended at 0: (s_a + (s_b - s_a)) rounds; found by the config fuzz, q = 5e-324)."""
+    xs0 = unsteady.steady_point(3, 0.0, 0.5, 0.01)
+    want = unsteady.normal_solution(np.array([1e-300, 1e-5, 0.5, 2.0]) * xs0, 3, 0.0, 0.5, 0.01)
+    for q in (1e-300, 1e-100, 1e-20):
+        xs = unsteady.steady_point(3, q, 0.5, 0.01)
+        got = unsteady.normal_solution(np.array([1e-300, 1e-5, 0.5, 2.0]) * xs, 3, q, 0.5, 0.01)
+        for k in NAMES:
+            assert rel_err(got[k], want[k], 1e-300) < 1e-12, (q, k, got[k], want[k])

@@ -11,8 +11,9 @@ from imm_ns.models import imm
 from imm_ns.unsteady import solver as unsteady
 from imm_ns.cli import main
 from imm_ns.errors import InputError
-from imm_ns.figures.evaluate import evaluate
-from imm_ns.figures.scene import load_builtin, parse_scene
+from imm_ns.figures.kinds import evaluate
+from imm_ns.figures.kinds import load_builtin
+from imm_ns.figures.kinds import parse_config
 
 
 def test_fig8_columns_are_the_normal_solution_with_the_steady_value_on_the_grid():
@@ -63,7 +64,7 @@ BASE = {"figure": "t", "kind": "unsteady", "params": {"q": 0.5, "alpha": 0.5}, "
 ])
 def test_bad_unsteady_configs(change, needle):
     with pytest.raises(InputError, match=None) as exc:
-        parse_scene({**BASE, **change}, "t.yaml")
+        parse_config({**BASE, **change}, "t.yaml")
     assert needle in str(exc.value) and "\n" not in str(exc.value)
 
 
@@ -185,3 +186,10 @@ def test_no_sim_draws_unsteady_configs_with_dsmc_entries(tmp_path):
     assert r.exit_code == 0 and r.exception is None, r.output
     r = CliRunner().invoke(main, ["plot", "fig7", "--no-sim", "--out", str(tmp_path / "png")])
     assert r.exit_code == 0 and r.exception is None, repr(r.exception)
+
+
+def test_nan_column_warnings_wait_for_the_whole_config(tmp_path):
+    """A config with NaN columns and a later error: exactly one stderr line, the error (no warning before it)."""
+    data = {**BASE, "params": {"q": 10, "alpha": 0.5}, "panels": [{"quantity": "eta"}], "series": [{"d": 3, "theta": 100}],
+            "trajectories": [{"theta": 100, "T0": [0.05]}]}
+    _one_line(_plot(tmp_path, data), "integrator evaluations")

@@ -6,7 +6,9 @@ singular end in w = xi*^(1/B), analytic continuation by Taylor re-expansion, p =
 corners of the domain, at the *float* points the solver is given: alpha, theta and xi* are passed to mpmath
 exactly (mp.mpf of the float), xi* = ratio * xi*_s with xi*_s the solver's float root (so both evaluate the same
 xi*). Only the root finder is replaced (bisection to full precision: the original's Anderson solver fails for
-xi*_s >~ 1e10). Writes ``unsteady_domain_values.csv`` (25 digits; NaN where no unique normal solution).
+xi*_s >~ 1e10). Where that reference fails (ODEFUN_SETS), the mpmath.odefun reference of imm_ns.unsteady.reference
+at 30 digits. Writes ``unsteady_domain_values.csv`` (25 digits; NaN where no unique normal solution; column
+``source``: frobenius or odefun).
 
     python tests/data/unsteady_domain_reference.py [--jobs 2]        # about an hour on 2 cores
 """
@@ -43,16 +45,18 @@ SETS = [  # (d, q, alpha, theta, ratios xi*/xi*_s)
     (2, 0.5, 0.34, 0.3, FAR + ["0.5", "2"]),                                  # 2e-3 above the (5.12) pole 1/3
     (3, 2.5, 0.6, 0.2, FAR + ["0.5", "2", "1e8"]),
     (10, 0.75, 0.2, 10.0, FAR + ["0.5", "2", "1e8"]),
+    (2, 0.95, 0.34, 1e-3, ["1e-20", "0.5", "0.99", "1.01", "2"]),         # k_kappa = 0.031: next to the (5.15) pole
+    (3, 1.5, 0.05, 0.05572671913396098, ["1e-20", "0.5", "0.99", "1.01", "2"]),   # k_a2 = 1.02: next to (4.17)'s
 ]
 # Where the Frobenius reference above fails (its continuation diverges once zeta*/theta <~ 1e-2, i.e. alpha >~ 0.99
 # at theta = 1/2, and at alpha = 1; at q = 32, theta = 500 (xi*_s = 1e99, B = 33) it gives another function, 30 %
 # off mpmath.odefun and three scipy integrators, which agree with each other): the mpmath.odefun reference of
 # imm_ns.unsteady.reference (Taylor series in ln xi*, written separately from the paper), at 30 digits.
-ODEFUN_SETS = [  # (d, q, alpha, theta, ratios below xi*_s, ratios above, U)
-    (3, 0.5, 0.99, 0.5, ["1e-5", "0.05", "0.5"], ["2", "20"], 30),
-    (3, 0.5, 0.999999, 0.5, ["0.05", "0.5"], ["2", "20"], 30),
-    (3, 0.5, 1.0, 0.3, ["1e-3", "0.5"], ["2", "20"], 15),
-    (3, 0.0, 0.999999, 0.3, ["0.01", "0.5"], ["2", "20"], 30),
+ODEFUN_SETS = [  # (d, q, alpha, theta, ratios below xi*_s, ratios above, U below, U above)
+    (3, 0.5, 0.99, 0.5, ["1e-5", "0.05", "0.5"], ["2", "20"], 30, 30),
+    (3, 0.5, 0.999999, 0.5, ["0.05", "0.5"], ["2", "20"], 30, 30),
+    (3, 0.5, 1.0, 0.3, ["1e-3", "0.5"], ["2", "20"], 15, 60),     # above: the eta* mode decays as xi*^(-1/3) only
+    (3, 0.0, 0.999999, 0.3, ["0.01", "0.5"], ["2", "20"], 30, 30),
 ]
 
 
@@ -107,9 +111,12 @@ def odefun_rows(d, q, alpha, theta, ratios, xis, U, nan):
     reference integrates whatever it is given)."""
     from imm_ns.unsteady.reference import reference
     vals, xs = reference(xis, d, q, alpha, theta, dps=30, U=U)
+    # at alpha = 1, A0 = 0 exactly and a2, da2/dtheta, mu*, e*_D vanish identically; that reference carries A0 as the
+    # printed sum at 30 digits, i.e. 1e-31 of rounding, which it integrates: written as the exact 0
+    zero = {"a2", "a2_theta", "mu", "eD"} if alpha == 1 else set()
     return [[d, repr(q), repr(alpha), repr(theta), r, repr(x), mp.nstr(xs, 25)] +
-            ["NaN" if k in nan else mp.nstr(v[j], 25) for j, k in enumerate(NAMES)] + ["odefun"]
-            for r, x, v in zip(ratios, xis, vals)]
+            ["NaN" if k in nan else "0.0" if k in zero else mp.nstr(v[j], 25) for j, k in enumerate(NAMES)] +
+            ["odefun"] for r, x, v in zip(ratios, xis, vals)]
 
 
 def cases():
@@ -118,10 +125,10 @@ def cases():
     from imm_ns.unsteady import equations as eq
     from imm_ns.unsteady.solver import validity
     out = []
-    for d, q, alpha, theta, below, above, U in ODEFUN_SETS:
+    for d, q, alpha, theta, below, above, u_below, u_above in ODEFUN_SETS:
         xs = steady_point(d, q, alpha, theta)
         val = validity(eq.make_model(d, q, alpha, theta))
-        for side, ratios in (("cooling", below), ("heating", above)):
+        for side, ratios, U in (("cooling", below, u_below), ("heating", above, u_above)):
             nan = {k for k, why in val[side].items() if why}
             out.append(("odefun", d, q, alpha, theta, ratios, [float(r) * xs for r in ratios], U, nan))
     for d, q, alpha, theta, ratios in SETS:
@@ -134,8 +141,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=os.path.join(HERE, "unsteady_domain_values.csv"))
+    ap.add_argument("--alpha", type=float, default=None, help="only the sets with this alpha (to redo a few rows)")
     args = ap.parse_args()
-    todo = cases()
+    todo = [c for c in cases() if args.alpha is None or (c[3] if c[0] == "odefun" else c[2]) == args.alpha]
     with ProcessPoolExecutor(args.jobs) as ex:
         rows = [row for rs in ex.map(one, todo) for row in rs]
     with open(args.out, "w", newline="") as fh:

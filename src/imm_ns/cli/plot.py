@@ -13,18 +13,18 @@ from imm_ns.errors import InputError
 
 def _config(c):
     """A --config value: a YAML file, or the name of a shipped config (fig3)."""
-    from imm_ns.figures.scene import builtin_names, load_builtin, load_scene
+    from imm_ns.figures.kinds import builtin_names, load_builtin, load_scene
     path = Path(c)
-    if path.is_file():
-        return load_scene(path)
-    if c in builtin_names():
+    if c in builtin_names() and not path.exists():
         return load_builtin(c)
+    if path.exists():                       # a directory, /dev/zero, unreadable: said by the reader
+        return load_scene(path)
     raise InputError(f"--config: no such file: {c}; allowed: a YAML file, or a shipped config "
                      f"({', '.join(builtin_names())}: imm-ns config NAME prints one to copy)")
 
 
 def _scenes(names, config):
-    from imm_ns.figures.scene import builtin_names, load_builtin
+    from imm_ns.figures.kinds import builtin_names, load_builtin
     scenes = [_config(c) for c in config]
     for name in names:
         scenes += [load_builtin(n) for n in (builtin_names() if name == "all" else [name])]
@@ -37,13 +37,13 @@ def _scenes(names, config):
 def _product(job):
     """(scene, CSV text, PNG bytes or None) of one figure: its columns (DSMC from the store), then the PNG
     drawn from the CSV's own numbers."""
-    from imm_ns.figures.evaluate import evaluate
+    from imm_ns.figures.kinds import evaluate
     from imm_ns.figures.records import format_csv, parse_csv
     scene, no_sim, cache, no_png = job
     text = format_csv(*evaluate(scene, sim="off" if no_sim else "cache", cache=cache, report=stderr_line))
     png = None
     if not no_png:
-        from imm_ns.figures.draw import png_bytes
+        from imm_ns.figures.kinds import png_bytes
         png = png_bytes(scene, parse_csv(text)[0])
     return scene, text, png
 
@@ -108,7 +108,7 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
 @main.command("list")
 def list_figures():
     """List the figure configs shipped with imm-ns, with their files."""
-    from imm_ns.figures.scene import builtin_names, find_config, load_builtin
+    from imm_ns.figures.kinds import builtin_names, find_config, load_builtin
     for name in builtin_names():
         click.echo(f"{name:8s} {load_builtin(name).description}\n         {find_config(name)}")
     click.echo("Copy one to change it: imm-ns config fig3 > my.yaml; then imm-ns plot --config my.yaml")
@@ -118,7 +118,7 @@ def list_figures():
 @click.argument("name")
 def config_text(name):
     """Print the shipped config NAME (e.g. fig3), to copy and change: imm-ns config fig3 > my.yaml."""
-    from imm_ns.figures.scene import find_config
+    from imm_ns.figures.kinds import find_config
     click.echo(find_config(name).read_text(encoding="utf-8"), nl=False)
 
 

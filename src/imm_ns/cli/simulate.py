@@ -138,10 +138,15 @@ def simulate(model, d, alpha, xi, beta, q, quantity, accuracy, samples, replicas
 
 def _measurement(kind, params, rule):
     from imm_ns.dsmc.measurements import KINDS
+    from imm_ns.errors import NoSteadyStateError
     try:
         return KINDS[kind](params, rule)
+    except NoSteadyStateError as exc:
+        raise InputError(f"--xi: {exc}") from None
+    except InputError:
+        raise
     except ValueError as exc:              # an inconsistent rule that the option checks above missed
-        raise InputError(f"--{kind}: {exc}") from None
+        raise InputError(f"--quantity {kind}: {exc}") from None
 
 
 def _forecast(m, say):

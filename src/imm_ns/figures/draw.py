@@ -15,25 +15,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from imm_ns.errors import InputError
+from imm_ns.figures.style import RC
 
-RC = {
-    "font.family": "serif",
-    "font.serif": ["DejaVu Serif"],
-    "mathtext.fontset": "cm",
-    "font.size": 10,
-    "axes.labelsize": 12,
-    "legend.fontsize": 9,
-    "legend.frameon": True,           # an opaque background: no curve runs through an entry
-    "legend.framealpha": 0.9,
-    "legend.edgecolor": "0.8",
-    "legend.fancybox": False,
-    "xtick.direction": "in",
-    "ytick.direction": "in",
-    "xtick.top": True,
-    "ytick.right": True,
-    "lines.linewidth": 1.5,
-    "savefig.dpi": 200,
-}
 
 DEFAULT_STYLES = {"imm": {"color": "k", "linestyle": "-"}, "ihs": {"color": "k", "linestyle": "--"}}
 
@@ -193,8 +176,9 @@ def _draw_inset(ax, inset, alpha, columns, scene, i):
         sub.set_title(inset.label, fontsize="x-small")
 
 
-def png_bytes(scene, columns):
-    """The PNG of ``scene`` drawn from ``columns``; a label matplotlib cannot typeset is an InputError.
+def png_bytes(scene, columns, draw=None):
+    """The PNG of ``scene`` drawn from ``columns`` by ``draw`` (default :func:`render`, a kind: alpha figure;
+    :func:`imm_ns.figures.kinds.png_bytes` passes each kind's own); a label matplotlib cannot typeset is an InputError.
 
     matplotlib's warnings while drawing are held back: shown if the figure is drawn, dropped if it is
     not (the error is then the one line). A figure too small for its panels and labels (constrained
@@ -204,11 +188,7 @@ def png_bytes(scene, columns):
     with warnings.catch_warnings(record=True) as held:
         warnings.filterwarnings("error", message="constrained_layout not applied", category=UserWarning)
         try:
-            if getattr(scene, "kind", "alpha") == "unsteady":
-                from imm_ns.figures.unsteady_scene import render_unsteady
-                fig = render_unsteady(scene, columns)
-            else:
-                fig = render(scene, columns)
+            fig = (render if draw is None else draw)(scene, columns)
             buf = io.BytesIO()
             with rc_context(RC):
                 fig.savefig(buf, format="png")

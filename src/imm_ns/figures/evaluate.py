@@ -7,18 +7,15 @@ from imm_ns.models.transport import FREE_COOLING, coefficients
 from imm_ns.models.variants import variant_name
 
 
-def evaluate(scene, sim="run", cache=None, resim=False, workers=None, scheduler=None, report=None):
+def evaluate_alpha(scene, sim="run", cache=None, resim=False, workers=None, scheduler=None, report=None):
     """Return (columns, meta): ``columns`` maps CSV column names to arrays (``alpha`` first).
 
     Each (model, d, q, beta, xi, variant) is computed once, however many
     quantities of it the scene plots. ``sim``: 'run' simulates the scene's DSMC series that are
     not cached, 'cache' uses cached results only (missing: an error), 'off' skips them.
     ``report``: a function of one line of text, told about the DSMC points being simulated.
-    A ``kind: unsteady`` scene is evaluated by :func:`imm_ns.figures.unsteady_scene.evaluate_unsteady`.
+    A ``kind: alpha`` scene (:func:`imm_ns.figures.kinds.evaluate` is the entry point for every kind).
     """
-    if getattr(scene, "kind", "alpha") == "unsteady":
-        from imm_ns.figures.unsteady_scene import evaluate_unsteady
-        return evaluate_unsteady(scene, sim, cache, resim, report, workers=workers, scheduler=scheduler)
     computed = {}
     fc = any(s.quantity in FREE_COOLING for s in scene.series)
     columns = {"alpha": scene.alpha}
@@ -32,7 +29,7 @@ def evaluate(scene, sim="run", cache=None, resim=False, workers=None, scheduler=
                 computed[key] = coefficients(s.model, scene.alpha, d=p.d, q=p.q, beta=p.beta, xi=p.xi,
                                           variant=variant_name(s.variant), free_cooling=fc)
             except NoSteadyStateError as exc:
-                raise NoSteadyStateError(f"{scene.source}: series[{j}] (d = {d}): {exc}") from None
+                raise NoSteadyStateError(f"{scene.source}: series[{j}] (d = {d}): xi: {exc}") from None
         columns[col] = computed[key][s.quantity]
         described[col] = {"model": s.model, "quantity": s.quantity, "d": p.d,
                           "q": Q_HS if s.model == "ihs" else p.q, "beta": p.beta, "xi": p.xi,

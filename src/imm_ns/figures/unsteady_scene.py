@@ -16,12 +16,11 @@ Config (every key checked; ``yaml.safe_load`` and the limits of :mod:`imm_ns.fig
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from imm_ns.errors import InputError, MissingResultError
+from imm_ns.errors import InputError
 from imm_ns.models.state import as_number
 
 KINDS = ("alpha", "unsteady")
@@ -103,6 +102,7 @@ class UnsteadyScene:
     output: str = ""
     figsize: tuple | None = None
     kind: str = "unsteady"
+    nan_columns: dict = field(default_factory=dict)    # column -> why it holds NaN (warned once at parse)
 
 
 def _d(v, where):
@@ -120,7 +120,7 @@ def _theta(v, where):
 
 
 def _numbers(v, where, lo, hi, most=MAX_T0):
-    from imm_ns.figures.scene import _list
+    from imm_ns.figures.config import _list
     vals = tuple(as_number(x, f"{where}[{k}]") for k, x in enumerate(_list(v, where, most=most)))
     bad = [x for x in vals if not lo <= x <= hi]
     if bad:
@@ -137,19 +137,26 @@ def _steady(d, q, alpha, theta, where):
         raise InputError(f"{where}: {exc}") from None
 
 
-def _warn_nan_columns(s, q, alpha, x, panels, where):
-    """One warning per column of series ``s`` that will hold NaN, saying why (the reasons of
+def _nan_columns(s, q, alpha, x, panels, where):
+    """{column: message} for each column of series ``s`` that will hold NaN, saying why (the reasons of
     :func:`imm_ns.unsteady.solver.normal_solution`: no unique normal solution on that side, ...)."""
-    import warnings
-
-    from imm_ns.figures.unsteady_table import NoNormalSolutionWarning
     from imm_ns.unsteady.solver import normal_solution, steady_point
     r = normal_solution(x * steady_point(s.d, q, alpha, s.theta), s.d, q, alpha, s.theta)
+    out = {}
     for qty in dict.fromkeys(p.quantity for p in panels):
         bad = int(np.count_nonzero(np.isnan(r[qty])))
         if bad:
-            warnings.warn(f"{where}: column {s.stem(qty)} is NaN at {bad} of {len(x)} grid points: {r['why'][qty]}",
-                          NoNormalSolutionWarning, stacklevel=2)
+            out[s.stem(qty)] = f"{where}: column {s.stem(qty)} is NaN at {bad} of {len(x)} grid points: {r['why'][qty]}"
+    return out
+
+
+def warn_nan_columns(scene):
+    """One :class:`~imm_ns.figures.unsteady_table.NoNormalSolutionWarning` per NaN column of ``scene``."""
+    import warnings
+
+    from imm_ns.figures.unsteady_table import NoNormalSolutionWarning
+    for message in scene.nan_columns.values():
+        warnings.warn(message, NoNormalSolutionWarning, stacklevel=2)
 
 
 def _output(value, where):
@@ -157,7 +164,7 @@ def _output(value, where):
     ``output: ../x`` or an absolute path cannot write outside ``--out``."""
     import re
 
-    from imm_ns.figures.scene import _show, _str
+    from imm_ns.figures.config import _show, _str
     value = _str(value, where, most=100)
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", value) or value in (".", ".."):
         raise InputError(f"{where}: expected a file stem (letters, digits, '_', '.', '-'), got {_show(value)}")
@@ -165,8 +172,8 @@ def _output(value, where):
 
 
 def parse_unsteady(data, source="<config>"):
-    """A ``kind: unsteady`` config (already read and size-checked by :func:`imm_ns.figures.scene.load_scene`)."""
-    from imm_ns.figures.scene import _label, _list, _mapping, _pair, _show, _str, _style
+    """A ``kind: unsteady`` config (already read and size-checked by :func:`imm_ns.figures.kinds.load_scene`)."""
+    from imm_ns.figures.config import _label, _list, _mapping, _pair, _show, _str, _style
     from imm_ns.unsteady.moments import evaluations_estimate
     from imm_ns.unsteady.solver import _check
     _mapping(data, source, TOP_KEYS)
@@ -192,7 +199,7 @@ def parse_unsteady(data, source="<config>"):
             raise InputError(f"{w}.quantity: unknown quantity {_show(qty)}; allowed: {', '.join(QUANTITIES)}")
         panels.append(UPanel(qty, _label(p.get("label", ""), f"{w}.label"),
                              _pair(p["label_at"], f"{w}.label_at", kind="position") if "label_at" in p else (0.05, 0.88)))
-    series = []
+    series, nan_columns = [], {}
     for j, s in enumerate(_list(data.get("series"), f"{source}: series", most=16)):
         w = f"{source}: series[{j}]"
         s = _mapping(s, w, {"d", "theta", "label", "style", "mark_steady"})
@@ -201,7 +208,7 @@ def parse_unsteady(data, source="<config>"):
         _steady(d, q, alpha, th, w)
         series.append(USeries(d, th, _label(s.get("label", ""), f"{w}.label"), _style(s.get("style"), f"{w}.style"),
                               bool(s.get("mark_steady", True))))
-        _warn_nan_columns(series[-1], q, alpha, x, panels, w)
+        nan_columns.update(_nan_columns(series[-1], q, alpha, x, panels, w))
     trajectories, count, cost = [], 0, 0.0
     for k, t in enumerate(_list(data.get("trajectories") or [], f"{source}: trajectories", nonempty=False, most=8)):
         w = f"{source}: trajectories[{k}]"
@@ -243,13 +250,16 @@ def parse_unsteady(data, source="<config>"):
                                     _style(m.get("style"), f"{w}.style"), _label(m.get("label", "DSMC"), f"{w}.label")))
     axes = _mapping(data.get("axes") or {}, f"{source}: axes", {"xlabel", "ylabel"})
     fs = data.get("figsize")
-    return UnsteadyScene(
+    scene = UnsteadyScene(
         name=name, source=source, q=q, alpha=alpha, x=x, panels=panels, series=series, trajectories=trajectories,
         simulated=simulated, xlabel=_label(axes.get("xlabel", r"$\xi^*/\xi^*_\mathrm{s}$"), f"{source}: axes.xlabel"),
         ylabel=_label(axes.get("ylabel", ""), f"{source}: axes.ylabel"),
         description=_str(data.get("description", ""), f"{source}: description", most=1000),
         output=_output(data.get("output", name), f"{source}: output"),
-        figsize=_pair(fs, f"{source}: figsize", kind=("figsize", min(len(panels), 2))) if fs is not None else None)
+        figsize=_pair(fs, f"{source}: figsize", kind=("figsize", min(len(panels), 2))) if fs is not None else None,
+        nan_columns=nan_columns)
+    warn_nan_columns(scene)           # once the whole config is valid (the evaluation could do it instead)
+    return scene
 
 
 # DOP853 at rtol 1e-12 accumulates ~1e-11 relative in M4 and T^2 over a trajectory; a2 = M4/(d(d+2)T^2) - 1
@@ -291,184 +301,3 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None, wo
         from imm_ns.figures.simulated import transient_columns
         cols.update(transient_columns(scene, sim, cache, resim, workers, scheduler, described, report))
     return cols, {"figure": scene.name, "config": scene.source, "kind": "unsteady", "columns": described}
-
-
-# --- columns -> figure ----------------------------------------------------------------------------------
-
-DSMC_MARKERS = "s^Dvo"
-DSMC_SIZE = 3.5            # points (default; a style may set markersize)
-THIN = 2.0                 # a DSMC symbol closer than THIN symbol sizes to one already drawn is not drawn
-LOG_SPAN = 1000.0          # a panel whose values are all > 0 and span more than this is drawn on a log axis
-
-
-def _fraction(v):
-    """0.5 -> '1/2', 0.25 -> '1/4', 1.0 -> '1', 0.3 -> '0.3' (for the parameter line)."""
-    from fractions import Fraction
-    f = Fraction(v).limit_denominator(8)
-    if abs(float(f) - v) > 1e-12 or f.denominator == 1:
-        return f"{v:g}"
-    return f"{f.numerator}/{f.denominator}"
-
-
-def _parameters(scene):
-    """The parameters every series of the figure shares, as one mathtext line: 'IMM, d = 3, q = 1/2, ...'."""
-    parts = ["IMM"]
-    ds = {s.d for s in scene.series}
-    thetas = {s.theta for s in scene.series}
-    if len(ds) == 1:
-        parts.append(f"$d={next(iter(ds))}$")
-    parts += [f"$q={_fraction(scene.q)}$", rf"$\alpha={_fraction(scene.alpha)}$"]
-    if len(thetas) == 1:
-        parts.append(rf"$\theta={next(iter(thetas)):g}$")
-    return ", ".join(parts)
-
-
-STEADY_SIZE = 5.5          # points: the open circle of a steady value (series 0, 2, ...)
-BEAD_SIZE = 3.6            # the filled dot of series 1, 3, ...: it fits inside a circle
-
-
-def _steady_style(j, color):
-    """The steady-point marker of series j: open circles and filled dots (white rim: visible on their own
-    curve) alternate, so that two steady values at one place (d = 2 and 3 of Fig. 8(b), (c), within a
-    symbol of each other) show as a dot in a circle, and the legend shows each series' marker."""
-    if j % 2 == 0:
-        return {"marker": "o", "markersize": STEADY_SIZE, "mfc": "white", "mec": color, "markeredgewidth": 1.0}
-    return {"marker": "o", "markersize": BEAD_SIZE, "mfc": color, "mec": "white", "markeredgewidth": 0.8}
-
-
-def _points(fig, ax):
-    """Data (x, y) -> points inside ``ax`` (its pre-layout size; log axes in decades)."""
-    box = ax.get_position()
-    w, h = box.width * fig.get_figwidth() * 72, box.height * fig.get_figheight() * 72
-    fx, fy = (np.log10 if ax.get_xscale() == "log" else np.asarray), (np.log10 if ax.get_yscale() == "log" else np.asarray)
-    (x0, x1), (y0, y1) = fx(ax.get_xlim()), fy(ax.get_ylim())
-
-    def at(xx, yy):
-        return np.column_stack([(fx(np.asarray(xx, float)) - x0) / (x1 - x0) * w,
-                                (fy(np.asarray(yy, float)) - y0) / (y1 - y0) * h])
-    return at
-
-
-def _visible(xx, yy, lo, hi):
-    xx, yy = np.asarray(xx, float), np.asarray(yy, float)
-    ok = np.isfinite(xx) & np.isfinite(yy) & (xx >= lo) & (xx <= hi)
-    return ok
-
-
-def _thin(points, size_pt, taken):
-    """Indices of ``points`` (axes-point coordinates) to draw: a point is dropped when it lies closer than
-    size_pt (Chebyshev) to one already drawn (``taken``, updated: earlier series and the steady markers)."""
-    keep = []
-    for k, p in enumerate(points):
-        if taken and np.min(np.max(np.abs(np.asarray(taken) - p), axis=1)) < size_pt:
-            continue
-        keep.append(k)
-        taken.append(p)
-    return np.asarray(keep, int)
-
-
-def render_unsteady(scene, columns):
-    from matplotlib import rc_context
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-
-    from imm_ns.figures.draw import RC
-    n = len(scene.panels)
-    x = np.asarray(columns["xi_ratio"], float)
-    one = int(np.argmin(np.abs(x - 1)))
-    lo, hi = x[0], x[-1]
-    with rc_context(RC):
-        fig = Figure(figsize=scene.figsize or (3.4 * min(n, 2), 2.9 * math.ceil(n / 2)), layout="constrained")
-        FigureCanvasAgg(fig)
-        rows, ncol = math.ceil(n / 2) if n > 2 else 1, min(n, 2)
-        axes = np.atleast_1d(fig.subplots(rows, ncol, squeeze=False).ravel())
-        for ax in axes[n:]:
-            ax.set_visible(False)
-        proxies = {}                         # curve -> legend handle (the curve with its steady marker)
-        for i, p in enumerate(scene.panels):
-            ax = axes[i]
-            seen = []                        # values drawn inside the x range: the y range
-            steady = []                      # (value at xi* = xi*_s, color, series index)
-            if p.quantity == "a2":
-                for tr in scene.trajectories:
-                    stems = tr.stems()
-                    label = tr.label + (f"\n({len(stems)} trajectories)" if len(stems) > 1 else "")
-                    for k, (T0, a0, stem) in enumerate(stems):
-                        style = {"color": "0.55", "linewidth": 0.7, "linestyle": "-", **tr.style}
-                        xx, yy = columns[stem + "_x"], columns[stem + "_a2"]
-                        ax.plot(xx, yy, label=label if k == 0 else None, **style)
-                        seen.append(np.asarray(yy, float)[_visible(xx, yy, lo, hi)])
-            for j, s in enumerate(scene.series):
-                y = np.asarray(columns[s.stem(p.quantity)], float)
-                style = {"color": "k", "linestyle": "-", **s.style}
-                (curve,) = ax.plot(x, y, label=s.label or None, **style)
-                seen.append(y[np.isfinite(y)])
-                if s.mark_steady and np.isfinite(y[one]):
-                    steady.append((y[one], style["color"], j))
-                    proxies[curve] = Line2D([], [], **{k: v for k, v in style.items() if k != "zorder"},
-                                            **_steady_style(j, style["color"]))
-            sims = []
-            if p.quantity == "a2":
-                for m in scene.simulated:
-                    for k, (T0, seed, stem) in enumerate(m.stems()):     # one marker per initial state
-                        if stem + "_a2" not in columns:                     # --no-sim: theory only
-                            continue
-                        xx, yy, ee = (np.asarray(columns[stem + s], float) for s in ("_x", "_a2", "_a2_err"))
-                        ok = _visible(xx, yy, lo, hi)
-                        sims.append((m, k, T0, xx[ok], yy[ok], ee[ok]))
-                        seen.append(np.concatenate([yy[ok] - ee[ok], yy[ok] + ee[ok]]))
-            ax.set_xscale("log")
-            ax.set_xlim(lo, hi)
-            vals = np.concatenate([v for v in seen if v.size]) if seen else np.array([])
-            if vals.size and np.all(vals > 0) and vals.max() / vals.min() > LOG_SPAN:
-                ax.set_yscale("log")         # mu*, e_D* above xi*_s: decades below their values before it
-                ax.set_ylim(vals.min() / 1.6, vals.max() * 1.6)
-            elif vals.size:
-                pad = 0.05 * (vals.max() - vals.min() or 1.0)
-                ax.set_ylim(vals.min() - pad, vals.max() + pad)
-            for y1, color, j in steady:
-                ax.plot([1.0], [y1], linestyle="none", zorder=5 + j % 2, color=color, gid="steady value",
-                        **_steady_style(j, color))
-            if sims:
-                _draw_transients(fig, ax, sims, [y1 for y1, _, _ in steady], p)
-            ax.axvline(1.0, color="0.8", linewidth=0.6, zorder=0, gid="steady point")
-            ax.set_xlabel(scene.xlabel)
-            ax.set_ylabel(scene.ylabel or QUANTITIES[p.quantity])
-            if p.label:
-                ax.text(*p.label_at, p.label, transform=ax.transAxes, ha="left", va="bottom")
-        fig.suptitle(_parameters(scene), fontsize="medium")
-        handles, labels = axes[0].get_legend_handles_labels()
-        handles = [proxies.get(h, h) for h in handles]
-        axes[0].legend(handles, labels, loc="upper right", fontsize="small", handlelength=3.0)
-    return fig
-
-
-def _draw_transients(fig, ax, sims, steady, panel):
-    """The DSMC transients of an a2 panel, their symbols thinned where they would overlap one already
-    drawn (an earlier point, another transient or a steady marker; every point stays in the CSV), open
-    and under the curves; a note says so, and says when every error bar is smaller than its symbol."""
-    at = _points(fig, ax)
-    taken = [tuple(p) for p in at(np.ones(len(steady)), steady)] if steady else []
-    drawn = total = 0
-    small = True
-    for m, k, T0, xx, yy, ee in sims:
-        style = {"color": "k", "markersize": DSMC_SIZE, **m.style, "marker": DSMC_MARKERS[k % len(DSMC_MARKERS)]}
-        color = style.pop("color")
-        keep = _thin(at(xx, yy), THIN * style["markersize"], taken)
-        drawn, total = drawn + len(keep), total + len(xx)
-        ax.errorbar(xx[keep], yy[keep], yerr=ee[keep], linestyle="none", mfc="none", mec=color, ecolor=color,
-                    markeredgewidth=0.7, capsize=1.2, elinewidth=0.6, zorder=1.5,
-                    label=rf"{m.label}, $T(0)/T_\mathrm{{s}}={T0:g}$", **style)
-        if len(keep):
-            bar = at(xx[keep], yy[keep] + ee[keep])[:, 1] - at(xx[keep], yy[keep])[:, 1]     # points, up
-            small &= bool(np.max(bar) < 0.5 * style["markersize"])
-    lines = []
-    if drawn < total:
-        lines.append(f"DSMC: {drawn} of the {total} symbols drawn\n(no two overlap; all in the CSV)")
-    if drawn and small:
-        lines.append("DSMC error bars are smaller\nthan the symbols")
-    if lines:                        # lower left; above the panel label if that is there too
-        x0, y0 = panel.label_at if panel.label and panel.label_at[1] < 0.3 else (0.03, -0.06)
-        ax.text(x0, y0 + 0.09, "\n".join(lines), transform=ax.transAxes, ha="left", va="bottom",
-                fontsize="x-small", gid="dsmc note")

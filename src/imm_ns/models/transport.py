@@ -119,9 +119,9 @@ def coefficients(model, alpha, d=3, q=0.5, beta=0.5, xi=1.0, variant="derived", 
     if np.any(bad):
         ab = a[bad]
         raise NoSteadyStateError(
-            f"xi: no steady state for {model.upper()} at xi*_s = {xi_s[bad][0]:g} and alpha in "
+            f"no steady state for {model.upper()} at xi*_s = {xi_s[bad][0]:g} and alpha in "
             f"[{ab.min():g}, {ab.max():g}]: xi*_s is below the threshold zeta*_s = {out['zeta'][bad][0]:.6g} "
-            f"(gamma*_s < 0); allowed: xi >= zeta*_s(alpha) or xi: threshold")
+            f"(gamma*_s < 0); allowed: xi*_s >= zeta*_s(alpha), or the value threshold")
     if model == "imm" and np.any(beyond := imm.beyond_pole(a, p.d, p.q, xi_s, out["zeta"], out["gamma"],
                                                             out["_n40"], out["_n21"])):
         warn_once("beyond-pole", f"IMM, q = {p.q:g}, d = {p.d}: alpha in [{a[beyond].min():g}, {a[beyond].max():g}] "

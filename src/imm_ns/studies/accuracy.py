@@ -176,7 +176,7 @@ def numerics_study(quick=False):
         rows.append(("pole of (5.12), d = 2", "brentq", xtol, abs(r - 1 / 3), (time.perf_counter() - t0) / 50))
     # 4. the unsteady normal solution against mpmath.odefun (20 digits; about a minute, so not in --quick)
     if not quick:
-        from imm_ns.unsteady.solver import accuracy_points
+        from imm_ns.unsteady.local import accuracy_points
         rows += [("unsteady IMM (4.16), (5.4)-(5.10), 12 xi*", "Chebyshev collocation", tol, err, sec)
                  for tol, err, sec in accuracy_points()]
     return rows
@@ -288,7 +288,7 @@ def _dsmc_figure(runs):
 
     from matplotlib.ticker import NullFormatter
 
-    from imm_ns.figures.draw import RC
+    from imm_ns.figures.style import RC
     alphas = sorted({a for m, _, _, a, _ in runs})
     clocks = (("cpu_s", "CPU time (s)"), ("wall_s", "wall time (s)"))
     with rc_context(RC):
@@ -350,7 +350,7 @@ def _numerics_figure(num):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from imm_ns.figures.draw import RC
+    from imm_ns.figures.style import RC
     with rc_context(RC):
         fig = Figure(figsize=(7.0, 4.0), layout="constrained")
         FigureCanvasAgg(fig)
@@ -406,8 +406,8 @@ def ihs_resolution(fits, cache=None):
     """Per alpha of Fig. 1: DSMC - (b7) for IHS and the time to resolve it at 2 sigma,
     t = max((2c/|D|)^2, minimum run) x s/collision."""
     from imm_ns.errors import InputError
-    from imm_ns.figures.evaluate import evaluate
-    from imm_ns.figures.scene import load_builtin
+    from imm_ns.figures.kinds import evaluate
+    from imm_ns.figures.kinds import load_builtin
     try:
         cols, _ = evaluate(load_builtin("fig1"), sim="cache", cache=cache)
     except InputError:

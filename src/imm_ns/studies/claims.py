@@ -238,8 +238,8 @@ def dsmc_agreement(cache=None):
     agreement means the same rule, so a resolved difference is a finding.
     """
     from imm_ns.dsmc.estimate import z_rule, z_rule_words
-    from imm_ns.figures.evaluate import evaluate
-    from imm_ns.figures.scene import load_builtin
+    from imm_ns.figures.kinds import evaluate
+    from imm_ns.figures.kinds import load_builtin
     where, check = "Sec. III, Fig. 1 text", "Fig. 1's DSMC (N = 10^5, error ~5e-5), judged by its error bars: " \
                                           f"{z_rule_words(9)}, z = (DSMC - theory)/error"
     sentences = {"imm": "the simulation data show excellent agreement with (3.13) for IMM, even for quite small alpha",
@@ -287,8 +287,8 @@ def transport_dsmc(cache=None):
     by the same rule; a resolved difference is a finding about the approximation, reported with its size."""
     from imm_ns.dsmc.measurements.heat import Heat, validation_points
     from imm_ns.dsmc.store import Store
-    from imm_ns.figures.evaluate import evaluate
-    from imm_ns.figures.scene import load_builtin
+    from imm_ns.figures.kinds import evaluate
+    from imm_ns.figures.kinds import load_builtin
     from imm_ns.dsmc.estimate import z_rule
     check = "DSMC measurements of the coefficients themselves (docs/dsmc_transport.md, docs/dsmc_heatflux.md), " \
             "judged by their replica-calibrated error bars: max |z| and mean z^2 below their 1 % false-alarm " \

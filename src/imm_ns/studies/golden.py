@@ -11,9 +11,9 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from imm_ns.figures.evaluate import evaluate
+from imm_ns.figures.kinds import evaluate
 from imm_ns.figures.records import ATOL, RTOL, Mismatch, column_atol, compare, read_csv, write_csv
-from imm_ns.figures.scene import builtin_names, load_builtin
+from imm_ns.figures.kinds import builtin_names, load_builtin
 
 SHIPPED_GOLDEN = Path(__file__).resolve().parents[1] / "data" / "golden"
 WORST = 5

@@ -5,8 +5,8 @@ import dataclasses
 
 import numpy as np
 
-from imm_ns.figures.evaluate import evaluate
-from imm_ns.figures.scene import builtin_names, load_builtin
+from imm_ns.figures.kinds import evaluate
+from imm_ns.figures.kinds import builtin_names, load_builtin
 from imm_ns.models.variants import ERRATA
 
 

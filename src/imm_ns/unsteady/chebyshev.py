@@ -29,9 +29,10 @@ def lobatto(n):
 
 
 def panel_nodes(s_a, s_b, n):
-    """Nodes of the panel that starts at s_a and ends at s_b (s_b < s_a allowed: marching backwards)."""
+    """Nodes of the panel that starts at s_a and ends at s_b (s_b < s_a allowed: marching backwards), both ends
+    exactly (s_a + (s_b - s_a)(t+1)/2 put the end of the panel [-3e20, -52] at 0)."""
     t, _, _ = lobatto(n)
-    return s_a + (s_b - s_a) * (t + 1) / 2
+    return (s_a * (1 - t) + s_b * (1 + t)) / 2
 
 
 def solve_panel(s_a, s_b, n, R, F, z0, W=None):

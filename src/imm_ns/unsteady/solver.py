@@ -19,18 +19,19 @@ vanishes or decays.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
 from imm_ns.unsteady import chebyshev as cheb
 from imm_ns.unsteady import equations as eq
+from imm_ns.unsteady.grid import (MAX_PANELS, NEEDS, OVERFLOW, ORDER, RATIO_MAX, _degree, _grid,  # noqa: F401
+                                  _positions, _rho)
 from imm_ns.errors import InputError
 from imm_ns.models import imm
 
 NAMES = eq.NAMES
 THETA_MAX = 1e3
-RATIO_MAX = 1e8                  # largest xi*/xi*_s solved above xi*_s (below, every xi* > 0, subnormals included)
+Q_MIN_POSITIVE = 1e-300
 
 
 def _check(d, q, alpha, theta):
@@ -51,6 +52,10 @@ def _check(d, q, alpha, theta):
         raise InputError("theta: alpha = 1 with theta = 0 has no steady state (the gas heats for ever, xi*_s = 0); "
                          "allowed: theta > 0 when alpha = 1")
     from imm_ns.models.state import D_MAX, Q_MAX
+    if 0 < q < Q_MIN_POSITIVE:       # 3/p, the panel length where only gamma* ~ xi*^p varies, would overflow
+        raise InputError(f"q: {q:g} is positive but below {Q_MIN_POSITIVE:g}, where the normal solution is selected "
+                         f"beyond ln xi* ~ -1/q, out of float range; allowed: q = 0 or {Q_MIN_POSITIVE:g} <= q <= "
+                         f"{Q_MAX:g}")
     if d > D_MAX or q > Q_MAX or theta > THETA_MAX:
         raise InputError(f"d = {d}, q = {q:g}, theta = {theta:g}: outside the domain of the unsteady solver "
                          f"(docs/unsteady.md); allowed: d <= {D_MAX}, q <= {Q_MAX:g}, theta <= {THETA_MAX:g}")
@@ -93,45 +98,6 @@ def validity(m):
         bad(("heating",), ("mu", "eD"), f"q = {m.q:g} >= 2: P/xi* -> 2 - q = {hot['eD']:.4g} <= 0 as T -> 0 (no "
             "unique normal solution of (5.6), (5.10) above xi*_s)")
     return out
-
-
-# --- the variable rho and positions --------------------------------------------------------------------
-#
-# Cooling side (xi* < xi*_s): rho = ln(t/(-x)), t = xi*/xi*_s = 1 + x in (0, 1), rho in (-inf, inf); heating side
-# (xi* > xi*_s): rho = ln x. Positions come from rho in forms that neither overflow nor cancel for any rho
-# (the earlier 1/(1 + exp(-rho)) overflowed below rho = -709, i.e. xi* < 1e-308 xi*_s: one subnormal xi* in the
-# list made the whole side NaN).
-
-def _positions(side, rho):
-    """(x, t, ln t) at ``rho``: x = xi*/xi*_s - 1, t = 1 + x, without overflow or subtraction."""
-    rho = np.asarray(rho, dtype=float)
-    if side == "cooling":
-        e = np.exp(-np.abs(rho))                      # <= 1
-        pos = rho >= 0
-        t = np.where(pos, 1 / (1 + e), e / (1 + e))
-        x = np.where(pos, -e / (1 + e), -1 / (1 + e))
-        lt = np.where(pos, -np.log1p(e), rho - np.log1p(e))
-        return x, t, lt
-    x = np.exp(rho)
-    return x, 1 + x, np.log1p(x)
-
-
-def _rho(side, xi, xi_s):
-    """rho of the requested xi* (each side), from the differences xi* - xi*_s (exact near xi*_s)."""
-    if side == "cooling":
-        return np.log(xi) - np.log(xi_s - xi)
-    return np.log(xi - xi_s) - math.log(xi_s)
-
-
-# Unknowns. a2 (4.16); f = B a2 - A0 = (1+q) Lambda* xi* a2' (its own equation, below), from which
-# X = xi* a2' = f/((1+q) Lambda*) without the cancellation B a2 - A0 (the earlier form took a2' from
-# a2 - a2_s and lost every digit of a2', hence of b, e*_D, as xi* -> 0); b = da2/dtheta (4.18.1);
-# eta*, kappa*, mu*, e*_D. Each is carried scaled, z = y/psi with psi = x^a t^m, so that z tends to a
-# nonzero constant at both ends of each side and keeps its relative accuracy where y -> 0 (b ~ xi*^(1+p),
-# e*_D ~ xi* as xi* -> 0; the power decay as xi* -> infinity).
-ORDER = ("a2", "f", "a2_theta", "eta", "kappa", "mu", "eD")
-NEEDS = {"a2": (), "f": (), "a2_theta": ("f",), "eta": (), "kappa": ("a2", "f"), "mu": ("a2", "f", "a2_theta", "kappa"),
-         "eD": ("f", "a2_theta")}
 
 
 def _powers(m, side):
@@ -272,88 +238,6 @@ def _constants(m):
             "21-(2-q)": nu21_minus(*two_sum(2.0, -m.q)),
             "02-(1-q)": (1 + m.alpha) ** 2 / (2 * (m.d + 2)) + m.q * m.zeta,
             "40-(2-q)": m.B0 + m.q * m.zeta}
-
-
-def _degree(tol):
-    """Chebyshev degree per panel for a requested tolerance (calibrated by :func:`accuracy_points`)."""
-    return int(min(40, max(6, math.ceil(4 + 1.2 * -math.log10(tol)))))
-
-
-SIGMA_NEAR = 40.0             # |x| = e^-40 = 4e-18: closer to xi*_s than any float xi* != xi*_s
-DAMPING = 40.0                # every mode of a crude start is damped by e^-40 before the first point it can reach
-MAX_PANELS = 2000
-OVERFLOW = ("the normal solution leaves the float range on the way from its far end (it grows through a range of "
-            "xi* where the mode decays slower than the temperature scale, e.g. small q > 0 at large theta)")
-TINY = 5e-324
-
-
-def _grid(sd):
-    """Panel edges in sigma (= dir * rho, increasing in time) from the march's start to SIGMA_NEAR, and whether
-    the start is good to rounding (frozen coefficients, or every mode damped by e^-40 before the first point).
-
-    A function of the parameters only, never of the requested points: every xi* gets the same value whatever
-    else is in the list. Below xi*_s the coefficients vary through three kinds of terms, each like exp(c rho)
-    where it matters: xi* and x (c = 1), gamma* ~ t^p (c = p) and, at alpha = 1 only (zeta* = 0, Lambda* ->
-    -2 gamma*), xi*/gamma* ~ t^(1-p) (c = 1 - p); a term stops mattering where it is below 1e-18 of the
-    constant parts. Panels have length 3/c (2 where c = 1) for the fastest term that matters;
-    where none does ('frozen', not at alpha = 1) one last panel reaches below the lowest reachable point
-    (xi* = 5e-324) and the start value S/P there is exact. Above xi*_s every term has c <= 1: panels of 2.
-    """
-    m, side = sd.m, sd.side
-    if side == "cooling":
-        sig_low = math.log(TINY) - math.log(m.xi_s) - 1.0
-        far = eq.far_cooling_rates(m)
-        zeta_eff = m.zeta + 2 * m.theta if m.q == 0 else m.zeta
-        scales = [v for v in far.values() if v > 0] + [m.B0] + ([zeta_eff] if zeta_eff > 0 else [])
-        small = min(scales)
-        big = 100 * (4 + m.q)
-        terms = [(1.0, -math.log(big * max(1.0, m.xi_s) / small) - 42)]
-        if m.p > 0:
-            terms.append((m.p, (-math.log(big * max(1.0, m.gamma_s) / small) - 42) / m.p if zeta_eff > 0
-                          else -math.inf))
-            if zeta_eff == 0:
-                terms.append((1 - m.p, (-math.log(big) - 42) / (1 - m.p)))
-    else:
-        sig_low = -math.log(RATIO_MAX) - 1.0
-        terms = [(1.0, -math.inf)]
-    edges = [SIGMA_NEAR]
-    damp, sig = 0.0, SIGMA_NEAR
-    grown = {c: 0.0 for c in sd.names}       # integral of the growth rate from sigma to SIGMA_NEAR, and its minimum
-    low = dict(grown)
-    overflow = set()
-    while len(edges) < MAX_PANELS:
-        rho = sd.dir * sig
-        rates = [c for c, start in terms if (rho > start if side == "cooling" else True)]
-        if not rates:                                     # frozen: one last panel, start exact
-            edges.append(min(sig, sig_low) - 2.0)
-            return edges[::-1], True, overflow
-        h = 2.0 if max(rates) >= 1 else max(2.0, 3.0 / max(rates))
-        for _ in range(3):            # a growing mode (rate r > 0 in time) is resolved: r h <= 2 on every panel
-            s = sd.state(sd.dir * cheb.panel_nodes(sig, sig - h, 8))
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                r = {c: np.where(s["W"] > 0, sd.dir * sd.rate(s, c) / s["W"], -np.inf) for c in sd.names}
-            g = max([float(v.max()) for v in r.values()] + [0.0])
-            if g * h <= 2.0 * (1 + 1e-12):
-                break
-            h = max(2.0 / g, 1e-3)
-        a = sig - h
-        for c in list(sd.names):
-            grown[c] += float(np.mean(np.maximum(r[c], -1e300))) * h
-            low[c] = min(low[c], grown[c])
-            if grown[c] - low[c] > 690:                # amplified beyond the float range before xi*_s: drop it
-                out = {c} | {k for k in sd.names if c in NEEDS[k]}
-                overflow |= out
-                sd.names = [k for k in sd.names if k not in out]
-        if not sd.names:
-            edges.append(a)
-            return edges[::-1], True, overflow
-        if a < sig_low:
-            damp += max(min(float((-r[c]).min()) for c in sd.names), 0.0) * (min(sig, sig_low) - a)
-        edges.append(a)
-        sig = a
-        if a < sig_low and damp >= DAMPING:
-            return edges[::-1], True, overflow
-    return edges[::-1], False, overflow
 
 
 def _march(m, side, solve, rho_req, tol):
@@ -526,76 +410,3 @@ def steady_point(d, q, alpha, theta):
     """xi*_s(theta): the root of Lambda* = 0 (Eqs. 5.7, 4.11)."""
     d, q, alpha, theta = _check(d, q, alpha, theta)
     return _model(d, q, alpha, theta).xi_s
-
-
-def exponents(d, q, alpha, theta):
-    """k_y = P_y(xi*_s)/lambda_T for each equation (``docs/unsteady.md``, local analysis)."""
-    d, q, alpha, theta = _check(d, q, alpha, theta)
-    return eq.exponents(_model(d, q, alpha, theta))
-
-
-def local_exponents(d, q, alpha, theta):
-    r"""Leading power e_y of :math:`|y - y_s| \propto |\xi^*-\xi^*_s|^{e_y}` on the normal solution (generic C != 0).
-
-    e = min(1, k_y, and the powers y inherits through its source): a2' carries :math:`|x|^{k_{a2}-1}` into
-    da2/dtheta, kappa*, mu*, e*_D, and kappa* its own :math:`|x|^{k_\kappa}` into mu*. The slope at
-    xi*_s is finite where e = 1 and infinite where e < 1.
-    """
-    k = exponents(d, q, alpha, theta)
-    ka = k["a2"] - 1
-    e = {"a2": min(1, k["a2"]), "a2_theta": min(1, ka), "eta": min(1, k["eta"])}
-    e["kappa"] = min(1, k["kappa"], ka)
-    e["mu"] = min(1, k["mu"], e["kappa"], ka)
-    e["eD"] = min(1, k["eD"], ka)
-    return e
-
-
-def one_sided_slopes(d, q, alpha, theta, h=1e-8):
-    """(left, right) slope dy/dxi* at xi*_s of each quantity: +-inf where :func:`local_exponents` < 1 (sign from the
-    solution at |x| = h), else the difference quotient at |x| = h (its error is O(h) plus the next power of
-    ``docs/unsteady.md``; near a resonance k(a2) ~ 2 that power is |x|^(k-2) and converges slowly)."""
-    e = local_exponents(d, q, alpha, theta)
-    xs = steady_point(d, q, alpha, theta)
-    pts = xs * np.array([1 - h, 1 + h])
-    r = normal_solution(np.append(pts, xs), d, q, alpha, theta)
-    out = {}
-    for k in NAMES:
-        quot = (r[k][:2] - r[k][2]) / (pts - xs)
-        out[k] = tuple(float(np.copysign(np.inf, v)) if e[k] < 1 else float(v) for v in quot)
-    return out
-
-
-REFERENCE_CASE = (3, 0.5, 0.5, 1.0)          # d, q, alpha, xi*_s of Figs. 3-6
-REFERENCE_POINTS = ((0.05, 0.5, 0.9), (1.1, 2.0, 20.0))
-
-
-def accuracy_points(tolerances=(1e-4, 1e-6, 1e-8, 1e-10, 1e-12), reference=None, repeats=5):
-    """(tolerance, error, seconds) rows: the solver against the mpmath.odefun reference
-    (:mod:`imm_ns.unsteady.reference`, 20 digits) at :data:`REFERENCE_CASE`, both sides.
-
-    ``error`` is the largest relative error of the six quantities at :data:`REFERENCE_POINTS` (x xi*_s);
-    ``seconds`` the best of ``repeats`` solver calls. ``reference`` may pass precomputed reference values
-    (list of 6-tuples, points in order); computing them takes about a minute.
-    """
-    from imm_ns.models import imm
-    d, q, alpha, xi_s = REFERENCE_CASE
-    theta = float(imm.theta_steady(alpha, d, q, xi_s))
-    xs = steady_point(d, q, alpha, theta)
-    pts = [[r * xs for r in side] for side in REFERENCE_POINTS]
-    if reference is None:
-        from imm_ns.unsteady.reference import reference as ref_fn
-        reference = [tuple(float(v) for v in row) for side in pts for row in ref_fn(side, d, q, alpha, theta, dps=20,
-                                                                                     U=30)[0]]
-    ref = np.array(reference)
-    flat = np.concatenate(pts)
-    rows = []
-    for tol in tolerances:
-        best = math.inf
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            r = normal_solution(flat, d, q, alpha, theta, tol=tol)
-            best = min(best, time.perf_counter() - t0)
-        got = np.array([r[k] for k in NAMES]).T
-        err = float(np.max(np.abs(got - ref) / np.abs(ref)))
-        rows.append((tol, err, best))
-    return rows

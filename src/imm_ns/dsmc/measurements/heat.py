@@ -37,7 +37,8 @@ from imm_ns.dsmc.measurements.heat_theory import (HEAT_DOMAIN, heat_flux_rate, r
                                                   theta_q)
 from imm_ns.dsmc.params import SimParams, check_sim_params, theory
 from imm_ns.dsmc.rng import child_seed
-from imm_ns.errors import CorruptEntry, InputError
+from imm_ns.dsmc.forecast import MAX_SECONDS, duration
+from imm_ns.errors import CorruptEntry, InputError, RunFailed
 
 QUANTITIES = ("kappa", "mu", "eD")
 DEFAULT_REPLICAS = 32
@@ -119,7 +120,7 @@ def _rounded(x):
 
 class Heat(Measurement):
     kind = "heat"
-    version = "6"                    # 6: independent replica bases and child seeds (5: one chain, seed + 1000 r + 1)
+    version = "7"                    # 7: running-sum tally, adaptive captures; 6: independent replica bases and child seeds
     checkpoint_every = 1
 
     def __init__(self, params, rule=None):
@@ -153,9 +154,15 @@ class Heat(Measurement):
 
     def warmup(self):
         from imm_ns.dsmc.gas import Gas
+        from imm_ns.dsmc.measurements.heat_states import couple, typed_state
         p = self.params
-        g = Gas(SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0), 0, crn=True)
-        g.warmup()
+        for tally in ("T", "flux"):
+            g = Gas(SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0), 0,
+                    crn=True, tally=tally)
+            g.warmup()
+        v = np.ones((1, 4, p.d))
+        typed_state(v, np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(4), np.ones(4))
+        couple(v[0], v[0])
 
     def step(self):
         import time
@@ -184,7 +191,13 @@ class Heat(Measurement):
         err = self.estimate()[1][q]
         if err <= self.rule["accuracy"]:
             return True
-        self.next_check = min(MAX_REPLICAS, max(R + 1, math.ceil(R * (err / self.rule["accuracy"]) ** 2 * 1.05)))
+        need = math.ceil(R * (err / self.rule["accuracy"]) ** 2 * 1.05)
+        more = (need - R) * float(np.mean(self.walls))
+        if need > MAX_REPLICAS or more > MAX_SECONDS:
+            raise RunFailed(f"--accuracy {self.rule['accuracy']:g} for {self.rule['quantity']}: the error after {R} "
+                            f"replicas is {err:.2g}, so about {need} replicas are needed (~{duration(more)} more); "
+                            f"allowed: at most {MAX_REPLICAS} replicas and a day; a larger target or more particles")
+        self.next_check = max(R + 1, need)
         return False
 
     def state(self):
