@@ -3,10 +3,9 @@
     python benchmarks/dsmc_heat.py --validate [--cache DIR] [--workers 2]
         the 14 IMM validation points (dsmc/measurements/heat.py: validation_points) against (5.15), (5.16), cached (shipped
         results: --cache src/imm_ns/data/dsmc regenerates them), with the z rule of the a2 validation;
-    python benchmarks/dsmc_heat.py [--replicas R]
-        collisions per second of the heat-flux runs against the a2 kernel, interleaved in the same run
-        (ratios per round, wall and CPU time, not an absolute time), and the time to kappa* +- 2 % and
-        +- 1 % (1 sigma) at IMM d = 3, alpha = 0.5, xi*_s = 1, N = 1e5.
+    python benchmarks/dsmc_heat.py
+        time to kappa* +- 2 % (1 sigma) at IMM d = 3, alpha = 0.5, xi*_s = 1, and collisions per second of
+        the relaxation runs against the a2 kernel in the same run (ratio, not an absolute time).
 """
 import argparse
 import math
@@ -52,7 +51,7 @@ def ihs_report(folder):
     derived and printed variants (docs/errata.md)."""
     from imm_ns.dsmc.store import Store
     from imm_ns.figures import simulated
-    from imm_ns.figures.kinds import load_builtin
+    from imm_ns.figures.scene import load_builtin
     from imm_ns.models.transport import coefficients
     store = Store(folder)
     print("| d | alpha | kappa* DSMC | (b2) derived | z | (b2) printed | z | mu* DSMC | (b3) derived | z | (b3) printed | z "
@@ -75,50 +74,33 @@ def ihs_report(folder):
         print("| " + " | ".join(row) + " |")
 
 
-def benchmark(R=16):
-    """Collisions per second of the heat-flux runs against the a2 loop, measured in the same run and
-    interleaved: each round is one heat replica (IMM d = 3, alpha = 0.5, xi*_s = 1, N = 1e5) and then a2
-    chunks for as many collisions. Ratios per round, wall clock and the process's CPU time (the machine
-    may be shared: CPU time is the steadier), median and range. Then kappa* and its jackknife error over
-    the R replicas, the error of one replica, and the time to +-2 % and +-1 % (1 sigma) it implies."""
+def benchmark(R=12):
+    """Collisions per second of the heat-flux runs against the a2 loop, measured in the same run, and the
+    time to kappa* +- 2 % extrapolated from R replicas."""
     from imm_ns.dsmc.measurements import A2, Heat
-    from imm_ns.dsmc.measurements.heat import MIN_REPLICAS
     from imm_ns.dsmc.params import SimParams
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=100_000, seed=5)
     sim = A2(p)
     sim.start()
     sim.warmup()
-    h = Heat(p, {"replicas": max(R, 16)})
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < 3:
+        sim.step()
+    base = sim.collisions / (time.perf_counter() - t0)
+    h = Heat(p, {"replicas": 16})
     h.start()
     h.warmup()
-    rows = []
     for _ in range(R):
-        c0, w0, u0 = h.collisions, time.perf_counter(), time.process_time()
         h.step()
-        hc, hw, hu = h.collisions - c0, time.perf_counter() - w0, time.process_time() - u0
-        c0, w0, u0 = sim.collisions, time.perf_counter(), time.process_time()
-        while sim.collisions - c0 < hc:
-            sim.step()
-        ac, aw, au = sim.collisions - c0, time.perf_counter() - w0, time.process_time() - u0
-        rows.append((hc / hw, hc / hu, ac / aw, ac / au, hw))
-    rows = np.array(rows)
-    rw, ru = rows[:, 0] / rows[:, 2], rows[:, 1] / rows[:, 3]
-    print(f"a2 kernel: {np.median(rows[:, 2]):.3e} collisions/s (wall), {np.median(rows[:, 3]):.3e} (CPU); heat-flux "
-          f"runs: {np.median(rows[:, 0]):.3e} (wall), {np.median(rows[:, 1]):.3e} (CPU)")
-    print(f"ratio heat / a2 over {R} interleaved rounds: wall {np.median(rw):.3f} [{rw.min():.3f}, {rw.max():.3f}], "
-          f"CPU {np.median(ru):.3f} [{ru.min():.3f}, {ru.max():.3f}] (target >= 0.6)")
     (k, _, _), err, _ = h.estimate()
-    wall = float(np.sum(rows[:, 4]))
+    wall = sum(h.walls)
     rel = err[0] / k
-    one = rel * math.sqrt(R)                              # relative error of one replica
-    per = wall / R
-    print(f"kappa* = {k:.4f} +- {err[0]:.4f} ({100 * rel:.2f} %) with {R} replicas of N = 1e5 in {wall:.1f} s "
-          f"({per:.2f} s per replica, {h.collisions / R / p.particles:.1f} collisions per particle); one replica: "
-          f"+-{100 * one:.1f} %")
-    for target in (0.02, 0.01):
-        need = max(MIN_REPLICAS, math.ceil((one / target) ** 2))
-        print(f"  +-{100 * target:.0f} %: {need} replicas, {need * per:.0f} s" + (" (target <= 60 s)" if target == 0.01
-                                                                                 else ""))
+    need = R * (rel / 0.02) ** 2
+    rate = h.collisions / wall
+    print(f"a2 kernel: {base:.3e} collisions/s; heat-flux runs (captures, relaxation pairs, measurements every "
+          f"0.05/nu): {rate:.3e} collisions/s = {rate / base:.2f} x the a2 kernel")
+    print(f"kappa* = {k:.4f} +- {err[0]:.4f} ({100 * rel:.2f} %) with {R} replicas of N = 1e5 in {wall:.1f} s; "
+          f"+-2 % needs {need:.1f} replicas: {wall * max(need, 1) / R:.1f} s (target <= 60 s)")
 
 
 if __name__ == "__main__":
@@ -128,7 +110,6 @@ if __name__ == "__main__":
     ap.add_argument("--cache", default=None)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--resim", action="store_true")
-    ap.add_argument("--replicas", type=int, default=16, help="benchmark: heat replicas (rounds)")
     a = ap.parse_args()
     from imm_ns.errors import SweepInterrupted
     if a.validate:
@@ -140,4 +121,4 @@ if __name__ == "__main__":
         sys.exit(0 if ok else 1)
     if a.ihs:
         sys.exit(ihs_report(a.cache))
-    benchmark(a.replicas)
+    benchmark()

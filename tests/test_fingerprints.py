@@ -3,9 +3,7 @@ run, recorded (tests/data/run_fingerprints.json) with the code of commit 9688dfc
 existed, like the a2 hashes of test_dsmc_shear.py (the steady sample of a replica is the old
 ``steady_samples(p, 1, seed)``, now ``steady_base``). Shear and transient runs are compiled-kernel runs and
 are compared bit for bit (SHA-256); the heat replica passes through NumPy and SciPy arithmetic as well,
-so its series are compared to 1e-12 relative. The heat replica was re-recorded when Heat.version became 7
-(running-sum tally and adaptive captures: other roundoff and other capture times, the same method; the
-regenerated IMM validation of benchmarks/dsmc_heat.py --validate is its independent check)."""
+so its series are compared to 1e-12 relative."""
 import hashlib
 import json
 from pathlib import Path

@@ -2,8 +2,7 @@
 
 Every measurement kind steps a :class:`Gas`: the a2 runs and transients plainly, the shear-flow runs
 with the compile-time option ``shear`` (the shear rate), the heat-flux relaxation runs with ``crn``
-(common random numbers) and ``tally`` (running moment sums: ``flux`` in O(1), kernel.py). The gas owns
-the particle state, the two random streams, the clock, the
+(common random numbers). The gas owns the particle state, the two random streams, the clock, the
 collision bookkeeping and the IHS majorant; it knows nothing about files or stopping rules.
 
 Particle state: ``s[p, :d]`` the velocity at the particle's own last event, ``s[p, d]`` its clock
@@ -45,20 +44,15 @@ def shear_state(n, d):
 
 
 SCALARS = ("t", "F", "gmax", "p_acc", "collisions", "attempts", "exceed")
-TALLY_REBASE = 1e-3     # tally: clocks rebased (and the sums recomputed) once F = exp(-gamma (t - t_ref)) falls below,
-TALLY_REBASE_T = 4.0    # or, without drag, once t - t0 exceeds (the sums hold tau = t_p - t0: no cancellation in var^2)
 
 
 class Gas:
     """N particles, the bath of ``bath_of`` (default ``p``: the steady state of ``p`` at T_s = 1), and the
     streams seeded ``seed``. ``shear``: a shear rate a (uniform shear flow), else None. ``crn``: draw the
     same random numbers on every attempt, accepted or not (runs differenced with common random numbers).
-    ``tally``: "T" or "flux": the event loop keeps the running moment sums of kernel.tally_moments (a bath,
-    no shear), so that :meth:`flux` costs O(1) and moves nothing (the state keeps its total momentum): T
-    alone ("T"; <v^4> and the flux NaN) or T, <v^4> and the heat flux ("flux", a dearer loop). ``v``: initial velocities (copied; default: a Maxwellian at T = 1 from PCG64(seed), mean removed;
-    ``center``: the mean of the given ``v`` removed as well)."""
+    ``v``: initial velocities (copied; default: a Maxwellian at T = 1 from PCG64(seed), mean removed)."""
 
-    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None, tally=None, center=False):
+    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None):
         self.p = p
         self.d = d = p.d
         self.gamma, self.xi2 = thermostat(p if bath_of is None else bath_of)
@@ -73,31 +67,14 @@ class Gas:
         n = len(v)
         self.n = n
         self.s = particle_state(n, d) if self.shear is None else shear_state(n, d)
-        clock = 1.0 if self.gamma > 0 else 0.0                       # every clock at t = 0
-        if fresh:
-            self.s[:, :d] = v - v.mean(axis=0)
-            self.s[:, d] = clock
-        elif tally is None:
-            kernel.load_state(self.s, self.dims, np.asarray(v, dtype=np.float64), clock, bool(center))
+        self.s[:, :d] = v - v.mean(axis=0) if fresh else v
+        self.s[:, d] = 1.0 if self.gamma > 0 else 0.0                # every clock at t = 0
         if self.shear is not None:
             self.s[:, d + 1] = 0.0
         self.t, self.F = 0.0, 1.0
-        ihs = p.model == "ihs"                                        # IMM never uses g_max
-        self.gmax = 5.0 * math.sqrt(2.0 if fresh or not ihs else 2.0 * max(1.0, float(np.mean(v * v))))
+        self.gmax = 5.0 * math.sqrt(2.0 if fresh else 2.0 * max(1.0, float(np.mean(v * v))))
         self.p_acc = 0.3
         self.collisions = self.attempts = self.exceed = 0
-        self.sums = None
-        self.stale = False                       # tally: the sums are recomputed before their next use
-        self.tally = tally
-        if tally is not None:
-            if tally not in ("T", "flux") or not self.thermo or self.shear is not None:
-                raise ValueError(f"tally: 'T' or 'flux', with a bath (drag or noise) and no shear; got {tally!r}")
-            self.sums = np.zeros(kernel.tally_size(d))
-            if fresh:
-                kernel.tally_rebase(self.s, self.dims, self.t, self.F, self.gamma, self.sums)
-            else:                                                    # state and sums in one pass
-                kernel.load_state(self.s, self.dims, np.asarray(v, dtype=np.float64), clock, bool(center),
-                                  self.gamma, self.sums)
 
     @property
     def thermo(self):
@@ -125,17 +102,7 @@ class Gas:
         and g_max raised past the largest |g| seen if it was exceeded)."""
         p = self.p
         ihs = p.model == "ihs"
-        if self.sums is not None:
-            if self.stale or (self.F < TALLY_REBASE if self.gamma > 0 else self.t - self.sums[-1] > TALLY_REBASE_T):
-                self.rebase()
-            crn = True if self.crn else None
-            if self.tally == "flux":
-                out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
-                                         self.xi2, ihs, self.gmax, None, crn, self.sums, True)
-            else:
-                out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
-                                         self.xi2, ihs, self.gmax, None, crn, self.sums)
-        elif self.crn:
+        if self.crn:
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
                                      self.xi2, ihs, self.gmax, None, True)
         elif self.shear is not None:
@@ -144,8 +111,6 @@ class Gas:
         else:
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
                                      self.xi2, ihs, self.gmax)
-        if self.sums is not None and out[1] > self.F:
-            self.stale = True                                        # the loop rebased the clocks (F < 1e-100)
         self.t, self.F, coll, exc, gseen = out
         self.collisions += coll
         self.attempts += k
@@ -191,34 +156,16 @@ class Gas:
         return out
 
     def flux(self):
-        """(T, <v^4>, heat flux <|v|^2 v_x / 2>) at the current time. With ``tally``: the central moments
-        (about the mean velocity at t) from the running sums, in O(1), nothing moved; else a pass over N
-        that first removes the mean of the stored velocities (and rebases the clocks)."""
-        if self.sums is not None:
-            if self.stale:
-                self.rebase()
-            return kernel.tally_moments(self.sums, self.dims, self.n, self.t, self.F, self.gamma, self.xi2,
-                                        self.tally == "flux")
+        """(T, <v^4>, heat flux <|v|^2 v_x / 2>) at the current time."""
         out = kernel.conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
         self.F = 1.0
         return out
-
-    def rebase(self):
-        """Move the clocks' reference to now (drag: G_p *= F, F = 1); with ``tally`` the sums are recomputed
-        from scratch (without drag with the reference time t0 = t)."""
-        if self.sums is not None:
-            kernel.tally_rebase(self.s, self.dims, self.t, self.F, self.gamma, self.sums)
-            self.stale = False
-        elif self.gamma > 0:
-            kernel.rebase_clocks(self.s, self.F)
-        self.F = 1.0
 
     def velocities(self):
         """A copy of the velocities of all particles at the current time (every particle moved there with
         the exact OU transition, noise from the first stream; the mean removed)."""
         kernel.sync_state(self.s, self.dims, self.t, self.F, self.gamma, self.xi2, self.st)
         self.F = 1.0
-        self.stale = self.sums is not None                       # recomputed if the gas goes on
         return self.s[:, : self.d].copy()
 
     def warmup(self):
@@ -228,10 +175,6 @@ class Gas:
         g.s = self.s[:4].copy()
         g.st = self.st.copy()
         g.n = 4
-        if self.sums is not None:
-            g.sums = self.sums.copy()
-            g.F = 1e-4                                               # compiles the rebase as well
-            kernel.remove_mean(g.s, g.dims)
         g.rng = np.random.Generator(np.random.PCG64(0))
         g.chunk(1.0, 1)
         kernel.exponentials(g.st, 1)
@@ -245,14 +188,9 @@ class Gas:
 
     # --- checkpoint --------------------------------------------------------------------------
     def arrays(self, prefix=""):
-        out = {prefix + "s": np.ascontiguousarray(self.s), prefix + "st": np.asarray(self.st, dtype=np.uint64),
-               prefix + "gas": np.array([float(getattr(self, k)) for k in SCALARS]),
-               prefix + "rng": np.array(json.dumps(self.rng.bit_generator.state))}
-        if self.sums is not None:
-            if self.stale:
-                self.rebase()
-            out[prefix + "sums"] = self.sums.copy()
-        return out
+        return {prefix + "s": np.ascontiguousarray(self.s), prefix + "st": np.asarray(self.st, dtype=np.uint64),
+                prefix + "gas": np.array([float(getattr(self, k)) for k in SCALARS]),
+                prefix + "rng": np.array(json.dumps(self.rng.bit_generator.state))}
 
     def restore(self, arrays, prefix=""):
         """Load the state saved by :meth:`arrays`, checking shapes, types and ranges (CorruptEntry)."""
@@ -276,9 +214,3 @@ class Gas:
         self.t, self.F, self.gmax, self.p_acc = float(t), float(F), float(gmax), float(p_acc)
         self.collisions, self.attempts, self.exceed = int(coll), int(att), int(exc)
         self.rng = rng
-        if self.sums is not None:                                    # the running sums as saved (exact resume)
-            sums = arrays.get(prefix + "sums")
-            if sums is None or sums.shape != self.sums.shape or sums.dtype != np.float64 or not np.all(np.isfinite(sums)):
-                raise CorruptEntry("running moment sums missing or malformed")
-            self.sums[...] = sums
-            self.stale = False

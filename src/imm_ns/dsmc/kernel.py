@@ -414,151 +414,161 @@ def rebase_clocks(s, F):
 
 
 def tally_size(d):
-    """Length of the ``sums`` array at dimension d: the 7 + 2d running sums of ``_tally_add`` (the first two
-    are those of T alone) and, last, the reference time t0 of the clocks without drag."""
-    return 8 + 2 * d
+    """Number of running sums of the ``sums`` option at dimension d: G^2, G^4, G v_c, G^3 v_c (d each),
+    G^2 v_c v_k (c <= k), G^4 |v|^2, G^3 |v|^2 v_c (d), G^4 |v|^4."""
+    return 4 + 3 * d + d * (d + 1) // 2
 
 
 @njit(cache=True, inline="always")
-def _weights(x, drag):
-    """The weights (W0, Wq, Wv, W1, Wv3, W4, Wh, Wy) of a particle's terms in the running sums, given x =
-    its clock G (drag; then e = F G at time t) or tau = t_p - t0 (no drag): with drag the powers
-    (G^2, G^2, G, G^4, G^3, G^4, G^3, G^4), without (tau, 1, 1, tau^2, tau, tau, 1, 1)."""
-    if drag:
-        x2 = x * x
-        x3 = x2 * x
-        x4 = x2 * x2
-        return x2, x2, x, x4, x3, x4, x3, x4
-    return x, 1.0, 1.0, x * x, x, x, 1.0, 1.0
-
-
-@njit(cache=True, inline="always")
-def _tally_add(acc, s, p, d, w, sign, flux):
-    """Add (sign 1) or take out (sign -1) particle p's terms, with the weights ``w`` (``_weights``), in the
-    running sums ``acc`` (v = s[p, :d]): [0] W0, [1] Wq |v|^2 (T); with ``flux`` also [2 + c] Wv v_c,
-    [d + 2] W1, [d + 3] Wv3 v_x, [d + 4 + c] Wq v_x v_c, [2d + 4] W4 |v|^2, [2d + 5] Wh |v|^2 v_x,
-    [2d + 6] Wy |v|^4 (the mean velocity, <|v|^4> and the heat flux)."""
+def _tally_add(acc, s, p, d, g1, g2, g3, g4):
+    """Add particle p's terms to the running sums ``acc`` with the powers g1..g4 of its clock (times +-1)."""
     ww = 0.0
     for c in range(d):
         ww += s[p, c] * s[p, c]
-    acc[0] += sign * w[0]
-    q = sign * w[1]
-    acc[1] += q * ww
-    if flux:
-        vx = s[p, 0]
-        h = sign * w[2]
-        for c in range(d):
-            acc[2 + c] += h * s[p, c]
-        acc[d + 2] += sign * w[3]
-        acc[d + 3] += (sign * w[4]) * vx
-        h = q * vx
-        for c in range(d):
-            acc[d + 4 + c] += h * s[p, c]
-        acc[2 * d + 4] += (sign * w[5]) * ww
-        acc[2 * d + 5] += (sign * w[6]) * ww * vx
-        acc[2 * d + 6] += (sign * w[7]) * ww * ww
+    acc[0] += g2
+    acc[1] += g4
+    o = 2 + 2 * d
+    for c in range(d):
+        vc = s[p, c]
+        acc[2 + c] += g1 * vc
+        acc[2 + d + c] += g3 * vc
+        h = g2 * vc
+        for k in range(c, d):
+            acc[o] += h * s[p, k]
+            o += 1
+    acc[o] += g4 * ww
+    h = g3 * ww
+    for c in range(d):
+        acc[o + 1 + c] += h * s[p, c]
+    acc[o + 1 + d] += g4 * ww * ww
 
 
 @njit(cache=True, inline="always")
-def _tally_add2(acc, s, i, j, d, w, flux):
-    """``_tally_add`` (sign 1) of particles i and j with the same weights ``w`` (their common clock after
-    a move), each product with a weight formed once for both."""
+def _tally(acc, s, p, d, sign):
+    """Particle p's terms at its own clock G = s[p, d], times ``sign`` (-1: remove, +1: add)."""
+    G = s[p, d]
+    G2 = G * G
+    _tally_add(acc, s, p, d, sign * G, sign * G2, sign * G2 * G, sign * G2 * G2)
+
+
+@njit(cache=True, inline="always")
+def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g):
+    """Replace in the running sums the terms of particles i and j at their old velocities ``oi``, ``oj``
+    and clocks Gi, Gj by those at their new velocities (rows i, j of ``s``) and common clock g = 1/F:
+    one update of each sum per attempt."""
+    g2 = g * g
+    g3 = g2 * g
+    g4 = g2 * g2
+    a2 = Gi * Gi
+    a3 = a2 * Gi
+    a4 = a2 * a2
+    b2 = Gj * Gj
+    b3 = b2 * Gj
+    b4 = b2 * b2
     wi = 0.0
     wj = 0.0
+    ui = 0.0
+    uj = 0.0
     for c in range(d):
         wi += s[i, c] * s[i, c]
         wj += s[j, c] * s[j, c]
-    acc[0] += 2.0 * w[0]
-    acc[1] += w[1] * (wi + wj)
-    if flux:
-        xi = s[i, 0]
-        xj = s[j, 0]
-        for c in range(d):
-            acc[2 + c] += w[2] * (s[i, c] + s[j, c])
-        acc[d + 2] += 2.0 * w[3]
-        acc[d + 3] += w[4] * (xi + xj)
-        for c in range(d):
-            acc[d + 4 + c] += w[1] * (xi * s[i, c] + xj * s[j, c])
-        acc[2 * d + 4] += w[5] * (wi + wj)
-        acc[2 * d + 5] += w[6] * (wi * xi + wj * xj)
-        acc[2 * d + 6] += w[7] * (wi * wi + wj * wj)
+        ui += oi[c] * oi[c]
+        uj += oj[c] * oj[c]
+    acc[0] += 2.0 * g2 - a2 - b2
+    acc[1] += 2.0 * g4 - a4 - b4
+    o = 2 + 2 * d
+    for c in range(d):
+        xi = s[i, c]
+        xj = s[j, c]
+        acc[2 + c] += g * (xi + xj) - Gi * oi[c] - Gj * oj[c]
+        acc[2 + d + c] += g3 * (xi + xj) - a3 * oi[c] - b3 * oj[c]
+        for k in range(c, d):
+            acc[o] += g2 * (xi * s[i, k] + xj * s[j, k]) - a2 * oi[c] * oi[k] - b2 * oj[c] * oj[k]
+            o += 1
+    acc[o] += g4 * (wi + wj) - a4 * ui - b4 * uj
+    for c in range(d):
+        acc[o + 1 + c] += g3 * (wi * s[i, c] + wj * s[j, c]) - a3 * ui * oi[c] - b3 * uj * oj[c]
+    acc[o + 1 + d] += g4 * (wi * wi + wj * wj) - a4 * ui * ui - b4 * uj * uj
 
 
 @njit(cache=True, inline="always")
-def _tally_all(s, d, acc, drag, t0):
-    """All the running sums (all but the last entry, t0) from scratch: one pass over the particles."""
-    for c in range(acc.shape[0] - 1):
+def _tally_all(s, d, acc):
+    for c in range(acc.shape[0]):
         acc[c] = 0.0
     for p in range(s.shape[0]):
-        _tally_add(acc, s, p, d, _weights(s[p, d] if drag else s[p, d] - t0, drag), 1.0, True)
+        _tally(acc, s, p, d, 1.0)
 
 
 @njit(cache=True)
-def tally_rebase(s, dims, t, F, gamma, sums):
-    """Rebase the clocks to time t and recompute the running sums ``sums`` of the ``sums`` option from
-    scratch (one pass over N: no rounding carried over). With drag G_p *= F (the caller continues with
-    F = 1); without drag the clocks t_p stay and the sums' reference time becomes t0 = t."""
+def tally_rebase(s, dims, F, sums):
+    """Rebase the drag clocks (G_p *= F; the caller continues with F = 1) and recompute the running sums
+    ``sums`` of the ``sums`` option from scratch (one pass over N: no rounding carried over)."""
     d = len(dims)
-    drag = gamma > 0.0
-    if drag:
-        if F != 1.0:
-            _rebase(s, F, d)
-    else:
-        sums[sums.shape[0] - 1] = t
-    _tally_all(s, d, sums, drag, sums[sums.shape[0] - 1])
+    if F != 1.0:
+        _rebase(s, F, d)
+    _tally_all(s, d, sums)
 
 
 @njit(cache=True)
-def tally_moments(sums, dims, n, t, F, gamma, xi2, flux):
-    """(T, <|v|^4>, <|V|^2 V_x / 2>) at time t (F = exp(-gamma (t - t_ref))) from the running sums of the
-    ``sums`` option: the conditional expectations of ``conditional_flux`` given every particle's stored
-    velocity and clock (m_p the mean of particle p's velocity at t, var_p its variance per component),
-    summed in closed form: T and the heat flux about the mean velocity U = sum_p m_p / n at t
-    (y_p = m_p - U: E|y + sd Z|^2 (y_x + sd Z_x) = y_x (|y|^2 + (d+2) var)), <|v|^4> about the origin
-    (E|m + sd Z|^4 = |m|^4 + 2 (d+2) var |m|^2 + d (d+2) var^2). O(1): no pass over the particles,
-    nothing moved. ``flux`` False (the sums of T alone were kept): T about the origin (it differs from the
-    central T by |U|^2 / d, a relative ~1/N), the other two NaN."""
+def tally_moments(sums, dims, n, F, gamma, xi2):
+    """(T, <|V|^4>, <|V|^2 V_x / 2>) at time t (F = exp(-gamma (t - t_ref))) from the running sums of the
+    ``sums`` option: the conditional expectations of ``conditional_flux`` about the mean velocity
+    U = sum_p e_p v_p / n at t (y_p = e_p v_p - U; E|y + sd Z|^2 (y_x + sd Z_x) = y_x (|y|^2 + (d+2) var),
+    E|y + sd Z|^4 = |y|^4 + 2 (d+2) var |y|^2 + d (d+2) var^2, summed in closed form). O(1): no pass
+    over the particles, nothing moved."""
     d = len(dims)
-    if gamma > 0.0:                                 # m = F G v, var = c (1 - F^2 G^2)
-        c = xi2 / (2.0 * gamma)
-        f2 = F * F
-        f3 = f2 * F
-        f4 = f2 * f2
-        sv = c * (n - f2 * sums[0])                 # sum var
-    else:                                           # m = v, var = xi2 (T0 - tau), T0 = t - t0
-        T0 = t - sums[sums.shape[0] - 1]
-        F = f2 = f3 = f4 = 1.0
-        sv = xi2 * (n * T0 - sums[0])
-    W = f2 * sums[1]                                # sum |m|^2
-    if not flux:
-        return (W + d * sv) / (n * d), math.nan, math.nan
+    c = xi2 / (2.0 * gamma)
+    F2 = F * F
+    F3 = F2 * F
+    F4 = F2 * F2
+    Se2 = F2 * sums[0]                       # sum e^2
+    Se4 = F4 * sums[1]                       # sum e^4
+    oq = 2 + 2 * d
+    oc = oq + d * (d + 1) // 2
+    u = carray(_stack(dims, 1, np.float64), d)      # U
+    uM3 = 0.0                                       # U . sum e^2 m
+    uH = 0.0                                        # U . sum |m|^2 m
     u2 = 0.0
-    uQx = 0.0                                       # U . sum m_x m
     for k in range(d):
-        u = F * sums[2 + k] / n
-        u2 += u * u
-        uQx += u * f2 * sums[d + 4 + k]
-    ux = F * sums[2] / n
-    if gamma > 0.0:
-        svv = c * c * (n - 2.0 * f2 * sums[0] + f4 * sums[d + 2])      # sum var^2
-        svx = c * (F * sums[2] - f3 * sums[d + 3])                     # sum var m_x
-        svW = c * (W - f4 * sums[2 * d + 4])                           # sum var |m|^2
-    else:
-        svv = xi2 * xi2 * (n * T0 * T0 - 2.0 * T0 * sums[0] + sums[d + 2])
-        svx = xi2 * (T0 * sums[2] - sums[d + 3])
-        svW = xi2 * (T0 * W - sums[2 * d + 4])
-    Hx = f3 * sums[2 * d + 5]                       # sum |m|^2 m_x
-    Y = f4 * sums[2 * d + 6]                        # sum |m|^4
-    T = (W - n * u2 + d * sv) / (n * d)
-    yx_y2 = Hx - 2.0 * uQx - ux * W + 2.0 * n * ux * u2
-    qx = 0.5 * (yx_y2 + (d + 2) * (svx - ux * sv)) / n
-    m4 = (Y + 2.0 * (d + 2) * svW + d * (d + 2) * svv) / n
+        u[k] = F * sums[2 + k] / n
+        u2 += u[k] * u[k]
+        uM3 += u[k] * F3 * sums[2 + d + k]
+        uH += u[k] * F3 * sums[oc + 1 + k]
+    W = 0.0                                         # sum |m|^2
+    uQx = 0.0                                       # U . sum m_x m
+    uQu = 0.0                                       # U Q U
+    o = oq
+    for a in range(d):
+        for b in range(a, d):
+            qab = F2 * sums[o]
+            o += 1
+            if a == b:
+                W += qab
+                uQu += u[a] * u[a] * qab
+            else:
+                uQu += 2.0 * u[a] * u[b] * qab
+            if a == 0:
+                uQx += u[b] * qab
+    R4 = F4 * sums[oc]                              # sum e^2 |m|^2
+    Hx = F3 * sums[oc + 1]                          # sum |m|^2 m_x
+    Y = F4 * sums[oc + 1 + d]                       # sum |m|^4
+    M1x = F * sums[2]
+    M3x = F3 * sums[2 + d]
+    sv = c * (n - Se2)                              # sum var
+    svv = c * c * (n - 2.0 * Se2 + Se4)             # sum var^2
+    y2 = W - n * u2                                 # sum |y|^2
+    T = (y2 + d * sv) / (n * d)
+    yx_y2 = Hx - 2.0 * uQx - u[0] * W + 2.0 * n * u[0] * u2
+    yx_v = c * (M1x - M3x) - u[0] * sv
+    qx = 0.5 * (yx_y2 + (d + 2) * yx_v) / n
+    y4 = Y + 4.0 * uQu - 4.0 * uH + 2.0 * u2 * W - 3.0 * n * u2 * u2
+    v_y2 = c * (W - R4) - 2.0 * c * (n * u2 - uM3) + u2 * sv     # sum var |y|^2 (U . sum m = n u2)
+    m4 = (y4 + 2.0 * (d + 2) * v_y2 + d * (d + 2) * svv) / n
     return T, m4, qx
 
 
 @njit(cache=True)
-def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None, crn=None, sums=None,
-                flux=None):
+def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None, crn=None, sums=None):
     """Process n_att attempts on the particle state ``s`` (n, d+1) from time t (F = exp(-gamma (t - t_ref))),
     d = len(dims) (see ``dims``).
 
@@ -580,14 +590,12 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     direction for sigma on every attempt, accepted or not, so that two states that accept differently
     keep drawing the same numbers for the same attempts (IMM draws a state-independent count anyway).
 
-    ``sums``: omitted or None (as above; pruned at compile time), or the float array of ``tally_size(d)``
-    running sums of ``tally_moments`` (a separate compilation; a bath, no shear): before particles i and j
-    are moved their terms are taken out of the sums, and put back once they are moved (after the
-    collision, or after a rejected attempt's OU update). ``flux``: None (the two sums of T alone)
-    or True (all; another compilation, dearer). The particles, clocks, streams and
-    counters are those of the compilation without ``sums`` (tested bit for bit). The sums refer to the
-    clocks as they are: the caller recomputes them (``tally_rebase``) if the loop rebased (F returned
-    above the F passed), and rebases itself long before G^4 could overflow (``Gas``: F < 1e-3).
+    ``sums``: omitted or None (as above; pruned at compile time), or a float array of ``tally_size(d)``
+    running sums (a separate compilation; drag required, no shear): before particles i and j are moved
+    their terms (``_tally``) are taken out of the sums, and put back once they are moved (after the
+    collision, or after a rejected attempt's OU update). The particles, clocks and streams are those of
+    the compilation without ``sums`` (tested bit for bit), unless F falls below 1e-16 inside the chunk,
+    where the clocks are rebased early (G^4 must not overflow; ``Gas`` rebases long before).
     Returns (t, F, collisions, majorant exceedances, max |g| seen).
     """
     n = s.shape[0]
@@ -599,9 +607,7 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
         assert s.shape[1] == d + 1
         thermo = gamma > 0.0 or xi2 > 0.0
     if sums is not None:
-        assert shear is None and thermo and sums.shape[0] == 8 + 2 * d
-        drag = gamma > 0.0
-        t0 = sums[sums.shape[0] - 1]
+        assert shear is None and gamma > 0.0 and sums.shape[0] == 4 + 3 * d + d * (d + 1) // 2
     cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
     inv_rate = 1.0 / rate
     g = carray(_stack(dims, 1, np.float64), d)
@@ -611,10 +617,9 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     ring_i = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
     ring_j = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
     if sums is not None:
-        nsum = sums.shape[0] - 1
-        acc = carray(_stack(dims, 8, np.float64), nsum)     # the sums on the stack (7 + 2d < 8d): no aliasing
-        for c in range(nsum):
-            acc[c] = sums[c]
+        oi = carray(_stack(dims, 1, np.float64), d)
+        oj = carray(_stack(dims, 1, np.float64), d)
+        Gi = Gj = 1.0
     S = load(st, 0)
     Si = load(st, 4)
     for k in range(min(LOOKAHEAD, n_att)):
@@ -645,19 +650,20 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
                 if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
                     _rebase(s, F, d)
                     F = 1.0
+                if sums is not None:
+                    if F < 1e-16:                         # G^4 must stay finite: rebase, sums from scratch
+                        _rebase(s, F, d)
+                        F = 1.0
+                        _tally_all(s, d, sums)
+                    Gi = s[i, d]                          # i and j before the move: their terms go out
+                    Gj = s[j, d]                          # with the new ones in (_tally_pair)
+                    for c in range(d):
+                        oi[c] = s[i, c]
+                        oj[c] = s[j, c]
                 Finv = 1.0 / F
             if xi2 > 0.0:
                 for c in range(2 * d):
                     z[c], S = normal(S)
-            if sums is not None:                          # i and j before the move: their terms out
-                wi = _weights(s[i, d], True) if drag else _weights(s[i, d] - t0, False)
-                wj = _weights(s[j, d], True) if drag else _weights(s[j, d] - t0, False)
-                if flux is not None:
-                    _tally_add(acc, s, i, d, wi, -1.0, True)
-                    _tally_add(acc, s, j, d, wj, -1.0, True)
-                else:
-                    _tally_add(acc, s, i, d, wi, -1.0, False)
-                    _tally_add(acc, s, j, d, wj, -1.0, False)
             if shear is not None:
                 _ou_shear(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d, shear)
                 _ou_shear(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d, shear)
@@ -678,11 +684,7 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
                 S = unit_vector(S, perp, d)
             if w * gmax >= gn:
                 if sums is not None:                      # moved by the bath, not collided
-                    wn = _weights(Finv, True) if drag else _weights(t - t0, False)
-                    if flux is not None:
-                        _tally_add2(acc, s, i, j, d, wn, True)
-                    else:
-                        _tally_add2(acc, s, i, j, d, wn, False)
+                    _tally_pair(sums, s, i, j, d, oi, oj, Gi, Gj, Finv)
                 continue                                  # rejected attempt (thinning)
             if gn > gmax:
                 exceed += 1
@@ -714,16 +716,9 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             dv = f * sig_v[c]
             s[i, c] -= dv
             s[j, c] += dv
-        if sums is not None:                              # i and j moved: their new terms in
-            wn = _weights(Finv, True) if drag else _weights(t - t0, False)
-            if flux is not None:
-                _tally_add2(acc, s, i, j, d, wn, True)
-            else:
-                _tally_add2(acc, s, i, j, d, wn, False)
+        if sums is not None:                              # i and j at the clock 1/F: old terms out, new in
+            _tally_pair(sums, s, i, j, d, oi, oj, Gi, Gj, Finv)
         coll += 1
-    if sums is not None:
-        for c in range(nsum):
-            sums[c] = acc[c]
     store(st, 0, S)
     store(st, 4, Si)
     return t, F, coll, exceed, gseen
@@ -775,41 +770,6 @@ def _remove_mean(s, dims):
     for p in range(n):
         for c in range(d):
             s[p, c] -= mean[c]
-
-
-@njit(cache=True)
-def remove_mean(s, dims):
-    """Subtract the mean velocity from every particle of the state ``s`` (in place)."""
-    _remove_mean(s, dims)
-
-
-@njit(cache=True)
-def load_state(s, dims, v, clock, center, gamma=0.0, sums=None):
-    """s[:, :d] = v (its mean velocity removed if ``center``), every clock s[:, d] = ``clock`` (time 0): one
-    pass over v (two with ``center``); with ``sums`` the running sums of the state (``tally_rebase`` at
-    t = 0) in the same pass."""
-    n = s.shape[0]
-    d = len(dims)
-    if sums is not None:
-        drag = gamma > 0.0
-        w = _weights(clock, True) if drag else _weights(clock, False)     # no drag: tau = t_p - t0 = 0
-        for c in range(sums.shape[0]):
-            sums[c] = 0.0
-    mean = carray(_stack(dims, 1, np.float64), d)
-    for c in range(d):
-        mean[c] = 0.0
-    if center:
-        for p in range(n):
-            for c in range(d):
-                mean[c] += v[p, c]
-        for c in range(d):
-            mean[c] /= n
-    for p in range(n):
-        for c in range(d):
-            s[p, c] = v[p, c] - mean[c]
-        s[p, d] = clock
-        if sums is not None:
-            _tally_add(sums, s, p, d, w, 1.0, True)
 
 
 @njit(cache=True, inline="always")
@@ -953,126 +913,3 @@ def split_step(v, dt, n_coll, pi, pj, sig, ou, alpha, gamma, xi2):
             dv = half * sg * sig[k, c] / nn
             v[i, c] -= dv
             v[j, c] += dv
-
-
-# --- prepared states of the heat-flux method (measurements/heat_states.py: typed_state) ------------
-
-@njit(cache=True)
-def typed_sites(pops, K, w, c, eps, reflect, u, u2, stretch, iso, out):
-    """The site loop of heat_states.typed_state, one pass, the same arithmetic as its NumPy form (bit for
-    bit, tested): site i takes population k < K of ``pops`` (K, m, d) where the running sum of
-    w_k (1 + c_k eps x0) first exceeds u[i] (x0 = pops[0, i, 0], or 1 if ``iso``), into out[i]; unless
-    ``iso``: reflected (v -> -v) if u2[i] < max(0, -e), e = c_k eps (v_x - x0) - reflect eps v_x, then
-    v -> v - stretch eps v_x v and v_x += eps. Returns the smallest type probability met (< 0: eps too
-    large, the caller refuses)."""
-    m = pops.shape[1]
-    d = pops.shape[2]
-    pmin = math.inf
-    re = reflect * eps
-    se = stretch * eps
-    for i in range(m):
-        x0 = 1.0 if iso else pops[0, i, 0]
-        acc = 0.0
-        kk = K - 1
-        found = False
-        for k in range(K):
-            P = w[k] * (1.0 + c[k] * eps * x0)
-            if P < pmin:
-                pmin = P
-            acc += P
-            if not found and k < K - 1 and u[i] < acc:
-                kk = k
-                found = True
-        for a in range(d):
-            out[i, a] = pops[kk, i, a]
-        if iso:
-            continue
-        vx = out[i, 0]
-        e = c[kk] * eps * (vx - x0) - re * vx
-        if u2[i] < max(0.0, -e):
-            for a in range(d):
-                out[i, a] *= -1.0
-        if stretch != 0.0:
-            h = se * out[i, 0]
-            for a in range(d):
-                out[i, a] -= h * out[i, a]
-        out[i, 0] += eps
-    return pmin
-
-
-@njit(cache=True)
-def couple_scatter(out, order, ref, r_ref, r_o):
-    """out[order[k]] = ref[k] * (r_o[k] / r_ref[k]) for every k (heat_states.Coupling: the reference's
-    particles in speed order, given the speeds r_o of the other population in the same order)."""
-    d = ref.shape[1]
-    for k in range(order.shape[0]):
-        f = r_o[k] / r_ref[k]
-        p = order[k]
-        for c in range(d):
-            out[p, c] = ref[k, c] * f
-
-
-@njit(cache=True)
-def radix_argsort(x):
-    """np.argsort(x, kind="stable") of a float array without NaNs and without both -0.0 and +0.0 (the
-    only ties it orders differently): a least-significant-digit radix sort of the order-preserving
-    integer keys, 16 bits per pass (stable, 4 passes; ~2x faster than NumPy's at N = 10^5, measured)."""
-    n = x.shape[0]
-    bits = x.view(np.uint64)
-    top = uint64(1) << uint64(63)
-    key = np.empty(n, dtype=np.uint64)
-    for i in range(n):
-        u = bits[i]
-        key[i] = ~u if u & top else u | top
-    idx = np.arange(n)
-    key2 = np.empty_like(key)
-    idx2 = np.empty_like(idx)
-    cnt = np.empty(65536, dtype=np.int64)
-    mask = uint64(65535)
-    for sh in range(0, 64, 16):
-        shift = uint64(sh)
-        cnt[:] = 0
-        for i in range(n):
-            cnt[np.int64((key[i] >> shift) & mask)] += 1
-        tot = 0
-        for b in range(65536):
-            c = cnt[b]
-            cnt[b] = tot
-            tot += c
-        for i in range(n):
-            b = np.int64((key[i] >> shift) & mask)
-            q = cnt[b]
-            cnt[b] = q + 1
-            key2[q] = key[i]
-            idx2[q] = idx[i]
-        key, key2 = key2, key
-        idx, idx2 = idx2, idx
-    return idx
-
-
-@njit(cache=True)
-def radix_sort(x):
-    """np.sort(x) of a float array of non-negative numbers (speeds; no NaNs): the radix sort of
-    ``radix_argsort`` on the raw bits (in the order of the numbers when the sign bit is clear)."""
-    n = x.shape[0]
-    key = x.copy().view(np.uint64)
-    key2 = np.empty_like(key)
-    cnt = np.empty(65536, dtype=np.int64)
-    mask = uint64(65535)
-    for sh in range(0, 64, 16):
-        shift = uint64(sh)
-        cnt[:] = 0
-        for i in range(n):
-            cnt[np.int64((key[i] >> shift) & mask)] += 1
-        tot = 0
-        for b in range(65536):
-            c = cnt[b]
-            cnt[b] = tot
-            tot += c
-        for i in range(n):
-            b = np.int64((key[i] >> shift) & mask)
-            q = cnt[b]
-            cnt[b] = q + 1
-            key2[q] = key[i]
-        key, key2 = key2, key
-    return key.view(np.float64)

@@ -120,7 +120,7 @@ def _rounded(x):
 
 class Heat(Measurement):
     kind = "heat"
-    version = "7"                    # 7: running-sum tally, adaptive captures; 6: independent replica bases and child seeds
+    version = "6"                    # 6: independent replica bases and child seeds (5: one chain, seed + 1000 r + 1)
     checkpoint_every = 1
 
     def __init__(self, params, rule=None):
@@ -154,15 +154,9 @@ class Heat(Measurement):
 
     def warmup(self):
         from imm_ns.dsmc.gas import Gas
-        from imm_ns.dsmc.measurements.heat_states import couple, typed_state
         p = self.params
-        for tally in ("T", "flux"):
-            g = Gas(SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0), 0,
-                    crn=True, tally=tally)
-            g.warmup()
-        v = np.ones((1, 4, p.d))
-        typed_state(v, np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(4), np.ones(4))
-        couple(v[0], v[0])
+        g = Gas(SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0), 0, crn=True)
+        g.warmup()
 
     def step(self):
         import time

@@ -15,7 +15,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from imm_ns.dsmc import kernel
 from imm_ns.dsmc.gas import Gas
 from imm_ns.dsmc.params import collision_frequency, theory, thermostat
 from imm_ns.dsmc.stop import check_stop
@@ -23,13 +22,10 @@ from imm_ns.dsmc.measurements.heat_theory import shape_weights, theta_q
 
 
 class Relaxing:
-    """A crn gas measured after every advance: T, <v^4> and the heat flux qx (``Gas.flux``) from the event
-    loop's running sums (``tally``: O(1) per measurement; ``flux`` False: T alone, a cheaper loop, m4 and
-    qx NaN). The mean velocity of ``v`` is removed once, here; after that the total momentum is left
-    alone (docs/dsmc_heatflux.md section 6)."""
+    """A crn gas measured after every advance: T, <v^4> and the heat flux qx (``Gas.flux``)."""
 
-    def __init__(self, p, v, seed, bath_of=None, flux=True):
-        self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of, tally="flux" if flux else "T", center=True)
+    def __init__(self, p, v, seed, bath_of=None):
+        self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of)
         self.T, self.m4, self.qx = self.g.flux()
 
     @property
@@ -56,98 +52,43 @@ class Relaxing:
         return self.g.velocities()
 
 
-def heating_rate(p):
-    """dT/dt = xi_b^2 - 2 gamma_b T - zeta* nu(T) T of the homogeneous gas (the model's zeta*_s; exact
-    for IMM, whose cooling rate does not depend on the shape), as a function of T."""
+def steady_temperature(p):
+    """T at which d T/dt = xi_b^2 - 2 gamma_b T - zeta* nu(T) T vanishes (the model's zeta*_s): where
+    the gas settles. Only used to choose where a transient starts."""
+    from scipy.optimize import brentq
     gamma, xi2 = thermostat(p)
     zeta = theory(p)[1]
 
     def f(T):
         return xi2 - 2 * gamma * T - zeta * collision_frequency(p.model, p.d, p.q, T) * T
-    return f
+    return brentq(f, 1e-6, 1e6)
 
 
-def steady_temperature(p):
-    """T at which :func:`heating_rate` vanishes: where the gas settles. Only used to choose where a
-    transient starts."""
-    from scipy.optimize import brentq
-    return brentq(heating_rate(p), 1e-6, 1e6)
-
-
-def capture(p, v, seed, T_target, start=6.0, dt=0.02, t_max=60.0, coarse=0.5):
-    """Velocities of N particles on the normal solution of the gas at temperature ``T_target`` (or at each
-    of the temperatures ``T_target``, a sequence on one side of T_c, farthest first): the
+def capture(p, v, seed, T_target, start=6.0, dt=0.02, t_max=60.0):
+    """Velocities of N particles on the normal solution of the gas at temperature ``T_target``: the
     steady sample ``v`` is rescaled to a temperature on the far side of T_target from the gas's steady
     temperature T_c (distance ``start`` times
     |T_target - T_c|, at least 0.05 T_target, at most down to 0.1 T_target), relaxed until its temperature
-    crosses T_target, and rescaled (by a factor within a chunk's change) to T_target exactly; with several
-    targets the same run goes on to cross the next one (each later one is then captured from a start
-    farther than ``start`` times its distance: closer to the normal solution).
-
-    Steps (each followed by a measurement of T): half the time the temperature would need to reach
-    T_target at its present rate of change (:func:`heating_rate`; T approaches T_c ever more slowly, so
-    this is at most half the time left), at most ``coarse`` / nu(T) and at least the fine step
-    dt nu(T_target) / nu(T) (before version 7 every step was the fine one): the crossing is found with
-    the fine step's resolution in about a dozen steps instead of ~200.
-    Returns (velocities, time taken to cross, collisions); with several targets a list of velocities and
-    the time of the last crossing."""
-    single = np.ndim(T_target) == 0
-    targets = [float(T_target)] if single else [float(x) for x in T_target]
+    crosses T_target, and rescaled (by a factor within a chunk's change) to T_target exactly.
+    Returns (velocities, time taken to cross)."""
     Tc = steady_temperature(p)
-    gaps = [T - Tc for T in targets]
-    if any(gp == 0 for gp in gaps) or any(gp * gaps[0] <= 0 or abs(gp) > abs(g_) for gp, g_ in zip(gaps[1:], gaps)):
-        raise ValueError(f"capture targets {targets}: on one side of the steady temperature {Tc:.6g}, "
-                         f"farthest first, none equal to it")
-    rate_of = heating_rate(p)
-    T1, gap = targets[0], gaps[0]
-    T0 = T1 + math.copysign(max(abs(gap) * start, 0.05 * T1), gap)
-    T0 = max(T0, 0.1 * T1)
-    g = Relaxing(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed, flux=False)
-    out = []
-    for Tk, gap in zip(targets, gaps):
-        nu_T = collision_frequency(p.model, p.d, p.q, Tk)
-        while (g.T - Tk) * gap > 0:
-            check_stop()
-            if g.t > t_max:
-                raise RuntimeError(f"capture: T = {g.T:.5g} did not cross {Tk:g} within t = {t_max:g}")
-            nu = collision_frequency(p.model, p.d, p.q, max(g.T, 1e-12))
-            dTdt = rate_of(g.T)
-            ahead = 0.5 * (Tk - g.T) / dTdt if dTdt * (Tk - g.T) > 0 else 0.0
-            g.advance(max(dt * nu_T / nu, min(coarse / nu, ahead)))
-        w = g.velocities()                   # every particle moved to t: the gas goes on from there
-        out.append(w * math.sqrt(Tk / float(np.mean(_sq(w)) / p.d)))
-    return (out[0] if single else out), g.t, g.collisions
+    gap = T_target - Tc
+    if gap == 0:
+        raise ValueError("target equals the steady temperature")
+    T0 = T_target + math.copysign(max(abs(gap) * start, 0.05 * T_target), gap)
+    T0 = max(T0, 0.1 * T_target)
+    g = Relaxing(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed)
+    nu_T = collision_frequency(p.model, p.d, p.q, T_target)
+    while (g.T - T_target) * gap > 0:
+        check_stop()
+        if g.t > t_max:
+            raise RuntimeError(f"capture: T = {g.T:.5g} did not cross {T_target:g} within t = {t_max:g}")
+        g.advance(dt * nu_T / collision_frequency(p.model, p.d, p.q, max(g.T, 1e-12)))
+    w = g.velocities()
+    return w * math.sqrt(T_target / float(np.mean(np.sum(w * w, axis=1)) / p.d)), g.t, g.collisions
 
 
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
-
-
-def _sq(v):
-    """|v_i|^2 per row, summed over the components in order (the numbers of np.sum(v * v, axis=1), without
-    its (n, d) temporary and slow short-axis reduction)."""
-    out = v[:, 0] * v[:, 0]
-    for c in range(1, v.shape[1]):
-        out += v[:, c] * v[:, c]
-    return out
-
-
-class Coupling:
-    """:func:`couple` with the reference ``ref`` fixed: its speed ranks are computed once for all the
-    populations coupled to it (the same numbers as ``couple``). The sorts are kernel.radix_argsort and
-    radix_sort: NumPy's stable argsort and sort, about twice as fast."""
-
-    def __init__(self, ref):
-        r_ref = np.sqrt(_sq(ref))
-        self.order = kernel.radix_argsort(r_ref)
-        self.ref = ref[self.order]
-        rr = r_ref[self.order]
-        self.r = np.where(rr > 0, rr, 1.0)
-
-    def __call__(self, other, out=None):
-        r_o = kernel.radix_sort(np.sqrt(_sq(other)))
-        out = np.empty_like(self.ref) if out is None else out
-        kernel.couple_scatter(out, self.order, self.ref, self.r, r_o)     # out[order] = ref * (r_o / r)
-        return out
 
 
 def couple(ref, other):
@@ -156,7 +97,12 @@ def couple(ref, other):
     Both are isotropic samples, so the result is a sample of ``other``'s distribution (its speeds,
     with directions independent of them), now paired with ``ref`` particle by particle: reflections
     drawn with common uniforms for a pair then cost noise only through the pair's speed difference."""
-    return Coupling(ref)(other)
+    r_ref = np.sqrt(np.sum(ref * ref, axis=1))
+    r_o = np.sort(np.sqrt(np.sum(other * other, axis=1)))
+    order = np.argsort(r_ref, kind="stable")
+    out = np.empty_like(ref)
+    out[order] = ref[order] * (r_o / np.where(r_ref[order] > 0, r_ref[order], 1.0))[:, None]
+    return out
 
 
 def spread_uniforms(vx, rng):
@@ -164,7 +110,7 @@ def spread_uniforms(vx, rng):
     particles of similar v_x: the k-th particle in v_x order gets frac(U + k g), g the golden ratio
     conjugate. The reflections drawn with them then realize the density g (1 + s) with far less noise
     in every v_x window than independent uniforms would (the expectation is the same)."""
-    order = kernel.radix_argsort(np.ascontiguousarray(vx, dtype=np.float64))     # np.argsort(vx, kind="stable")
+    order = np.argsort(vx, kind="stable")
     u = np.empty(len(vx))
     u[order] = np.mod(rng.random() + GOLDEN * np.arange(len(vx)), 1.0)
     return u
@@ -201,7 +147,7 @@ def steady_base(p, seed, t_warm=8.0):
     Returns (velocities, collisions). Each replica has its own (independent) base."""
     rng = np.random.Generator(np.random.PCG64([seed, 7]))
     v = rng.standard_normal((p.particles, p.d))
-    g = Relaxing(p, v, seed, flux=False)
+    g = Relaxing(p, v - v.mean(axis=0), seed)
     nu = collision_frequency(p.model, p.d, p.q, 1.0)
     while g.t * nu < t_warm:
         check_stop()
@@ -212,13 +158,13 @@ def steady_base(p, seed, t_warm=8.0):
 def steady_shape(p, v, seed, xi, t_relax=5.0):
     """Velocities of a steady state of the parameters ``p`` but xi*_s = ``xi`` (its own bath, T_s = 1),
     relaxed for t_relax from the sample ``v``, rescaled to T = 1 exactly. Returns (velocities, collisions)."""
-    g = Relaxing(p, v, seed, bath_of=replace(p, xi=float(xi)), flux=False)
+    g = Relaxing(p, v, seed, bath_of=replace(p, xi=float(xi)))
     nu = collision_frequency(p.model, p.d, p.q, 1.0)
     while g.t * nu < t_relax:
         check_stop()
         g.advance(0.5 / nu)
     w = g.velocities()
-    return w / math.sqrt(float(np.mean(_sq(w)) / p.d)), g.collisions
+    return w / math.sqrt(float(np.mean(np.sum(w * w, axis=1)) / p.d)), g.collisions
 
 
 def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False):
@@ -234,19 +180,25 @@ def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False):
     cross term, -(1/2) w_k c_k eps v_x |e|, is odd in eps and of relative size ~ c_k eps |e| / eps: keep
     reflections out of the typed states with large c (they are used with one type, where they are exact). ``u``, ``u2``: uniforms per site, common to the +eps
     and -eps states, so that the two differ only where a site's type differs (by a small speed
-    difference) or where a reflection differs. ``types``: a list of (m, d) arrays or one (K, m, d) array.
-    ``iso``: constant probabilities, density sum_k w_k (1 + c_k eps) g_k exactly. One compiled pass over
-    the sites (kernel.typed_sites: the numbers of the NumPy form of version 6, bit for bit)."""
-    pops = types if isinstance(types, np.ndarray) and types.ndim == 3 else np.stack(types)
-    pops = np.ascontiguousarray(pops, dtype=np.float64)
-    K, m, d = pops.shape
-    out = np.empty((m, d))
-    pmin = kernel.typed_sites(pops, K, np.asarray(w, dtype=np.float64), np.asarray(c, dtype=np.float64), float(eps),
-                              float(reflect), np.ascontiguousarray(u, dtype=np.float64),
-                              np.ascontiguousarray(u2, dtype=np.float64), float(stretch), bool(iso), out)
-    if pmin < 0:
+    difference) or where a reflection differs."""
+    K, m = len(types), len(types[0])
+    vx0 = np.ones(m) if iso else types[0][:, 0]
+    P = np.array([w[k] * (1 + c[k] * eps * vx0) for k in range(K)])
+    if P.min() < 0:
         raise ValueError(f"type probabilities below 0: eps {eps:g} too large for coefficients {c}")
-    return out
+    cum = np.cumsum(P, axis=0)
+    k = np.minimum(np.sum(u[None, :] >= cum[:-1], axis=0), K - 1) if K > 1 else np.zeros(m, int)
+    stack = np.stack(types)
+    v = stack[k, np.arange(m)].copy()
+    if iso:                             # constant probabilities: density sum_k w_k (1 + c_k eps) g_k exactly
+        return v
+    e = c[k] * eps * (v[:, 0] - vx0) - reflect * eps * v[:, 0]
+    flip = u2 < np.maximum(0.0, -e)
+    v[flip] *= -1.0
+    if stretch:
+        v -= stretch * eps * v[:, :1] * v
+    v[:, 0] += eps
+    return v
 
 
 def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0.04, t_end=2.5, dt=0.05,
@@ -275,22 +227,20 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     rng = np.random.Generator(np.random.PCG64([seed, 11]))
     n = p.particles
     xi = theory(p)[0]
-    g0 = base / math.sqrt(float(np.mean(_sq(base))) / p.d)   # exactly T = 1, as every type
-    pops = np.empty((5, n, p.d))                            # g0, h1, h2, s+, s-: the types of every run
-    pops[0] = g0
-    cp = Coupling(g0)                                       # g0's speed ranks, once
-    ws, _, coll = capture(p, base, seed * 16 + 2, T_target=[math.exp(2 * delta), math.exp(delta)], start=start)
-    for k, w in zip((2, 1), ws):            # one run down through T = e^{2 delta}, then e^{delta}
-        cp(w * math.exp(-k * delta / 2), out=pops[k])
+    g0 = base / math.sqrt(float(np.mean(np.sum(base * base, axis=1))) / p.d)   # exactly T = 1, as every type
+    hs, coll = [], 0
+    for k in (1, 2):
+        w, _, c = capture(p, base, seed * 16 + k, T_target=math.exp(k * delta), start=start)
+        hs.append(couple(g0, w * math.exp(-k * delta / 2)))
+        coll += c
     b, h = shape_weights(p, delta, delta_s) if weights is None else weights
     if b != 0:
         sp, c1 = steady_shape(p, base, seed * 16 + 3, xi * math.exp(delta_s))
         sm, c2 = steady_shape(p, base, seed * 16 + 4, xi * math.exp(-delta_s))
         coll += c1 + c2
-        cp(sp, out=pops[3])
-        cp(sm, out=pops[4])
+        sp, sm = couple(g0, sp), couple(g0, sm)
     else:                     # the threshold (no drag): b = 0, no steady state at another xi*_s is needed (or exists)
-        pops[3] = pops[4] = g0
+        sp = sm = g0
     q1 = 1 + theta_q(p)
     X3 = np.array([-3.0, 4.0, -1.0]) / (2 * h)
     u = spread_uniforms(g0[:, 0], rng)
@@ -306,11 +256,11 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     wD, cD, _ = typed(-np.concatenate([(2 * q1 / p.d + 1 - b) * X3, b * np.array([1.0, -1.0]) / (2 * delta_s)]))
     eD = min(eps_direct, 0.9 / float(np.max(np.abs(cD))))
     runs = {
-        "A_D": (pops[:1], *one, eps_direct, 0.5, 0.5),
-        "A_S": (pops[:3], wA, cA, eA, 0.0, 0.0),
-        "B_D": (pops[:1], *one, eps_direct, 1.0, 0.0),
-        "B_S": (pops, wB, cB, eB, 0.0, 0.0),
-        "D": (pops, wD, cD, eD, 0.0, 0.0),
+        "A_D": ([g0], *one, eps_direct, 0.5, 0.5),
+        "A_S": ([g0, *hs], wA, cA, eA, 0.0, 0.0),
+        "B_D": ([g0], *one, eps_direct, 1.0, 0.0),
+        "B_S": ([g0, *hs, sp, sm], wB, cB, eB, 0.0, 0.0),
+        "D": ([g0, *hs, sp, sm], wD, cD, eD, 0.0, 0.0),
     }
     P = {}
     grid = dt * np.arange(int(round(t_end / dt)) + 1)
