@@ -47,7 +47,7 @@ def test_plot_all(tmp_path):
     assert r.exit_code == 0, r.output
     names = sorted(p.name for p in (tmp_path / "new").iterdir())
     assert names == sorted([f"{n}.csv" for n in builtin_names()] + [f"{n}.png" for n in builtin_names()])
-    assert builtin_names() == [f"fig{k}" for k in range(1, 9)]
+    assert builtin_names() == [f"fig{k}" for k in range(1, 10)]
 
 
 def test_plot_custom_config(tmp_path):

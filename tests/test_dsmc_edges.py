@@ -89,4 +89,6 @@ def test_ctrl_c_in_the_first_instant_is_not_a_traceback():
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=30)
         assert "Traceback" not in err, (delay, err)
-        assert p.returncode in (0, 130), (delay, p.returncode, err)
+        # -2 with nothing printed: the signal came while Python itself was still starting (on a loaded
+        # machine that can take longer than 0.1-0.4 s), before any imm-ns code ran
+        assert p.returncode in (0, 130) or (p.returncode == -2 and not err.strip()), (delay, p.returncode, err)

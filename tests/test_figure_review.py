@@ -24,11 +24,10 @@ FIGURES = Path(__file__).resolve().parents[1] / "figures"
 
 def drawn(name, columns=None, scene=None):
     """(figure, scene) of a shipped figure drawn from its golden CSV, laid out as when saved."""
-    from imm_ns.figures.draw import render
-    from imm_ns.figures.draw_unsteady import render_unsteady
+    from imm_ns.figures.kinds import renderer
     scene = scene or load_builtin(name)
     columns = columns if columns is not None else read_csv(GOLDEN / f"{name}.csv")[0]
-    fig = render_unsteady(scene, columns) if getattr(scene, "kind", "alpha") == "unsteady" else render(scene, columns)
+    fig = renderer(scene)(scene, columns)
     fig.draw_without_rendering()
     return fig, scene
 
@@ -53,7 +52,7 @@ def points_px(line, dense=True):
     return (xy[:-1] * (1 - t) + xy[1:] * t).reshape(-1, 2)
 
 
-@pytest.mark.parametrize("name", ALPHA_FIGURES + ("fig7", "fig8"))
+@pytest.mark.parametrize("name", ALPHA_FIGURES + ("fig7", "fig8", "fig9"))
 def test_legends_have_an_opaque_background(name):
     fig, _ = drawn(name)
     assert legends(fig)
@@ -61,7 +60,7 @@ def test_legends_have_an_opaque_background(name):
         assert lg.get_frame_on() and lg.get_frame().get_alpha() >= 0.8 and lg.get_frame().get_facecolor()[:3] == (1, 1, 1)
 
 
-@pytest.mark.parametrize("name", ALPHA_FIGURES + ("fig7", "fig8"))
+@pytest.mark.parametrize("name", ALPHA_FIGURES + ("fig7", "fig8", "fig9"))
 def test_no_curve_or_symbol_runs_through_a_legend(name):
     """Fig. 2(a): the IMM curve crossed the legend's entries; with an opaque background a legend must not
     cover a curve or a DSMC symbol either (Fig. 6(a)'s legend hid the IMM point at alpha = 0.4)."""

@@ -7,6 +7,7 @@ kind      parse (config -> scene)         evaluate (scene -> columns)           
 ========  ==============================  =====================================  ==============================
 alpha     :func:`.scene.parse_scene`      :func:`.evaluate.evaluate_alpha`       :func:`.draw.render`
 unsteady  :func:`.unsteady_scene.parse_unsteady`  :func:`.unsteady_scene.evaluate_unsteady`  :func:`.draw_unsteady.render_unsteady`
+sonine    :func:`.sonine.parse_sonine`    :func:`.sonine.evaluate_sonine`        :func:`.draw_sonine.render_sonine`
 ========  ==============================  =====================================  ==============================
 
 Everything else (the CLI, the golden files, the studies) calls :func:`load_scene`, :func:`load_builtin`,
@@ -17,7 +18,7 @@ from __future__ import annotations
 from imm_ns.errors import InputError
 from imm_ns.figures.config import _check_numbers, _show, builtin_names, find_config, read_config  # noqa: F401
 
-KINDS = ("alpha", "unsteady")
+KINDS = ("alpha", "unsteady", "sonine")
 
 
 def kind_of(scene):
@@ -41,6 +42,9 @@ def parse_config(data, source="<config>"):
     if kind == "unsteady":
         from imm_ns.figures.unsteady_scene import parse_unsteady
         return parse_unsteady(data, w)
+    if kind == "sonine":
+        from imm_ns.figures.sonine import parse_sonine
+        return parse_sonine(data, w)
     from imm_ns.figures.scene import parse_scene
     return parse_scene(data, w)
 
@@ -61,14 +65,27 @@ def evaluate(scene, sim="run", cache=None, resim=False, workers=None, scheduler=
     if kind_of(scene) == "unsteady":
         from imm_ns.figures.unsteady_scene import evaluate_unsteady
         return evaluate_unsteady(scene, sim, cache, resim, report, workers=workers, scheduler=scheduler)
+    if kind_of(scene) == "sonine":
+        from imm_ns.figures.sonine import evaluate_sonine
+        return evaluate_sonine(scene, sim, cache, resim, report, workers=workers, scheduler=scheduler)
     from imm_ns.figures.evaluate import evaluate_alpha
     return evaluate_alpha(scene, sim, cache, resim, workers=workers, scheduler=scheduler, report=report)
+
+
+def renderer(scene):
+    """The function drawing ``scene``'s kind (columns -> matplotlib Figure)."""
+    kind = kind_of(scene)
+    if kind == "unsteady":
+        from imm_ns.figures.draw_unsteady import render_unsteady
+        return render_unsteady
+    if kind == "sonine":
+        from imm_ns.figures.draw_sonine import render_sonine
+        return render_sonine
+    from imm_ns.figures.draw import render
+    return render
 
 
 def png_bytes(scene, columns):
     """The PNG of ``scene`` drawn from ``columns`` by its kind's drawing (:func:`.draw.png_bytes`)."""
     from imm_ns.figures import draw
-    if kind_of(scene) == "unsteady":
-        from imm_ns.figures.draw_unsteady import render_unsteady
-        return draw.png_bytes(scene, columns, render_unsteady)
-    return draw.png_bytes(scene, columns)
+    return draw.png_bytes(scene, columns, renderer(scene))

@@ -90,6 +90,8 @@ class Simulated:
     label: str = ""
     style: dict = field(default_factory=dict)
     quantity: str = "a2"                 # a2, or eta_ratio (uniform-shear-flow DSMC, dsmc/shear.py)
+    replicas: int | None = None          # heat-flux quantities (kappa_ratio, mu, eD): replicas (default 32)
+    skip_refused: bool = False           # a point outside the method's domain is left out (kind: sonine's IMM control)
     alpha_offset: float = 0.0            # drawn at alpha + offset (symbols of two series apart); CSV: true alpha
 
 
@@ -169,7 +171,7 @@ def _series(raw, where):
 
 def _simulated(raw, where):
     raw = _mapping(raw, where, {"model", "alpha", "accuracy", "particles", "seed", "label", "style", "quantity",
-                                "alpha_offset"})
+                                "alpha_offset", "replicas"})
     quantity = raw.get("quantity", "a2")
     if quantity not in SIM_QUANTITIES:
         raise InputError(f"{where}.quantity: cannot simulate {_show(quantity)}; allowed: {', '.join(SIM_QUANTITIES)}")
@@ -191,13 +193,23 @@ def _simulated(raw, where):
     seed = as_number(raw.get("seed", 0), f"{where}.seed")
     if seed != int(seed) or not 0 <= seed <= MAX_SEED:
         raise InputError(f"{where}.seed: expected an integer in [0, 2**63 - 1], got {seed:g}")
+    replicas = raw.get("replicas")
+    if replicas is not None:
+        from imm_ns.dsmc.measurements.heat import MAX_REPLICAS, MIN_REPLICAS
+        replicas = as_number(replicas, f"{where}.replicas")
+        if quantity not in ("kappa_ratio", "mu", "eD") or replicas != int(replicas) or not (
+                MIN_REPLICAS <= replicas <= MAX_REPLICAS):
+            raise InputError(f"{where}.replicas: expected an integer in [{MIN_REPLICAS}, {MAX_REPLICAS}] with quantity "
+                             f"kappa_ratio, mu or eD (heat-flux replicas), got {replicas:g} with {quantity}")
+        replicas = int(replicas)
     offset = as_number(raw.get("alpha_offset", 0.0), f"{where}.alpha_offset")
     if not abs(offset) <= MAX_ALPHA_OFFSET:
         raise InputError(f"{where}.alpha_offset: expected a number in [-{MAX_ALPHA_OFFSET:g}, {MAX_ALPHA_OFFSET:g}] "
                          f"(symbols drawn at alpha + offset; the CSV keeps the true alpha), got {offset:g}")
     return Simulated(model=check_model(_str(raw["model"], f"{where}.model"), f"{where}.model"), alpha=alphas, accuracy=acc,
                      particles=n, seed=int(seed), label=_label(raw.get("label", ""), f"{where}.label"),
-                     style=_style(raw.get("style"), f"{where}.style"), quantity=quantity, alpha_offset=offset)
+                     style=_style(raw.get("style"), f"{where}.style"), quantity=quantity, alpha_offset=offset,
+                     replicas=replicas)
 
 
 def _inset(raw, where, n_series):

@@ -38,11 +38,13 @@ def sim_params(model, d, alpha, p, particles, base_seed, kind, extra=None):
                      seed=point_seed(base_seed, ident))
 
 
-def measurement(kind, params, accuracy=None):
+def measurement(kind, params, accuracy=None, replicas=None):
     from imm_ns.dsmc.measurements import A2, Eta, Heat
     if kind == "a2":
         return A2(params, {"accuracy": accuracy} if accuracy is not None else {"samples": 2000})
-    return Eta(params) if kind == "eta" else Heat(params)
+    if kind == "eta":
+        return Eta(params)
+    return Heat(params, {"replicas": replicas} if replicas is not None else None)
 
 
 def run(points, sim, cache, resim, workers, scheduler, report, scene):
@@ -58,7 +60,10 @@ def run(points, sim, cache, resim, workers, scheduler, report, scene):
 
 def points(scene):
     """Every DSMC measurement a scene (either kind) asks for."""
-    jobs = _transient_jobs(scene) if getattr(scene, "kind", "alpha") == "unsteady" else _alpha_jobs(scene)
+    kind = getattr(scene, "kind", "alpha")
+    if kind == "sonine":
+        return [m for c in scene.conditions for m in points(scene.alpha_scene(c))]
+    jobs = _transient_jobs(scene) if kind == "unsteady" else _alpha_jobs(scene)
     return [j[-1] for j in jobs]
 
 
@@ -77,18 +82,21 @@ def _alpha_jobs(scene):
         m, d = scene.simulated[k], scene.panels[i].d
         p = scene.params_for(d)
         kind, key, default_n = FIGURE_QUANTITIES[m.quantity]
-        if kind != "a2" and (p.beta == 0 or p.xi == "threshold"):
-            raise InputError(f"{scene.source}: simulated[{k}]: {m.quantity} by DSMC needs a drag: beta > 0 and a "
-                             f"number for xi")
         for a in m.alpha:
             params = sim_params(m.model, d, a, p, m.particles or default_n, m.seed, kind)
-            jobs.append((stem, a, m, kind, key, measurement(kind, params, m.accuracy)))
+            try:
+                jobs.append((stem, a, m, kind, key, measurement(kind, params, m.accuracy, m.replicas)))
+            except InputError as exc:
+                if m.skip_refused:                 # outside the method's domain: no point (NaN in the CSV)
+                    continue
+                raise InputError(f"{scene.source}: simulated[{k}] at alpha = {a:g}, d = {d}: {exc}") from None
     return jobs
 
 
 def alpha_columns(scene, sim, cache, resim, workers, scheduler, described, report=None):
     """The DSMC columns of an alpha scene: value, error, xi reached, N and samples (or replicas) at the
     simulated alpha (NaN elsewhere)."""
+    from imm_ns.dsmc.params import theory
     from imm_ns.models.imm import shear_viscosity_elastic, thermal_conductivity_elastic
     jobs = _alpha_jobs(scene)
     outs = run([j[-1] for j in jobs], sim, cache, resim, workers, scheduler, report, scene)
@@ -97,10 +105,11 @@ def alpha_columns(scene, sim, cache, resim, workers, scheduler, described, repor
         e, params = o.entry, meas.params
         v = e["values"][key]
         ref = 1.0
+        xi_s = theory(params)[0]                                  # xi*_s itself at the threshold
         if m.quantity == "eta_ratio":
-            ref = float(shear_viscosity_elastic(params.d, float(params.xi)))     # the theory lines' reference
+            ref = float(shear_viscosity_elastic(params.d, xi_s))     # the theory lines' reference
         elif m.quantity == "kappa_ratio":
-            ref = float(thermal_conductivity_elastic(params.d, float(params.xi)))
+            ref = float(thermal_conductivity_elastic(params.d, xi_s))
         row = int(np.argmin(np.abs(scene.alpha - a)))
         for suffix, value in zip(SIM_FIELDS, (v["value"] / ref, v["error"] / ref, e["xi_reached"], params.particles,
                                               e.get("samples", e.get("replicas")))):

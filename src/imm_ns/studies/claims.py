@@ -348,10 +348,37 @@ def transport_dsmc(cache=None):
     return out
 
 
+def sonine_claim(cache=None):
+    """C17: Appendix B's (modified) first Sonine forms describe the DSMC of driven IHS, and better than the
+    standard forms; holds when the modified forms pass (p >= 0.01 over all IHS points) while the standard
+    ones fail, with the IMM control passing at the same parameters."""
+    from imm_ns.studies.sonine_verdict import FORMS, _total, fig9_chi2, p_value
+    sentence = ("the IHS coefficients of Appendix B (the modified first Sonine approximation) describe driven "
+                "hard spheres, better than the standard first Sonine forms (beyond the paper: issue 19)")
+    check = ("fig9: chi^2 of the IHS DSMC points of kappa*, mu*, eta* (threshold and xi*_s = 1, d = 2, 3) against "
+             "each form, p-value for as many degrees of freedom as points; the IMM DSMC at the same parameters "
+             "against exact IMM is the estimator's control")
+    try:
+        table, scene = fig9_chi2(cache)
+    except MissingResultError as exc:
+        return Claim("C17", "Appendix B", sentence, check, f"not checked: {exc}", None)
+    parts, ps = [], {}
+    for form in FORMS:
+        chi, n = _total(table, form)
+        ps[form] = p_value(chi, n)
+        per = "; ".join(f"{c.name} {chi_c:.1f}/{n_c}" for c in scene.conditions
+                        for chi_c, n_c in [_total(table, form, c.name)])
+        parts.append(f"{form}: chi^2 = {chi:.1f} for {n} points, p = {ps[form]:.2g} ({per})")
+    worst = max(((k, v[0] / max(v[1], 1)) for k, v in table.items() if k[2] == "modified"), key=lambda t: t[1])
+    parts.append(f"largest chi^2 per point of the modified form: {worst[1]:.2f} ({worst[0][1]} at {worst[0][0]})")
+    holds = ps["modified"] >= 0.01 and ps["standard"] < 0.01 and ps["imm"] >= 0.01
+    return Claim("C17", "Appendix B (beyond the paper)", sentence, check, "; ".join(parts), holds)
+
+
 def ledger():
     return [threshold_values(), a2_magnitudes(), delta_difference(), ihs_lines_overlap(), viscosity_trend(),
             *conductivity_shape(), mu_small(), differences_grow(), elastic_limit(), free_cooling_limit(),
-            stochastic_limit(), *dsmc_agreement(), *transport_dsmc()]
+            stochastic_limit(), *dsmc_agreement(), *transport_dsmc(), sonine_claim()]
 
 
 def render(claims, fmt="text"):

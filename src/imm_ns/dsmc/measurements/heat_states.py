@@ -222,12 +222,15 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
         parts cancel, an isotropic shape change of zero energy (types with constant probabilities); its
         relaxation is measured through <v^4> (e_D, (5.8)).
     The typed states use eps = min(eps_types, 0.9 / (v_max max|c_k|)): probabilities in [0, 1] for
-    |v_x| < v_max. ``weights``: (b, h) of :func:`~.heat_theory.shape_weights` (computed if None).
+    |v_x| < v_max, raised to the largest |v_x| of g0 where a particle lies beyond (the overpopulated tails
+    of IHS at the threshold: found as "type probabilities below 0" in one replica of 1e5 particles; where
+    no particle lies beyond, the numbers are those of before). ``weights``: (b, h) of :func:`~.heat_theory.shape_weights` (computed if None).
     Returns (times, P_A, P_B, collisions, P_D), P per unit eps, times in units 1/nu_s."""
     rng = np.random.Generator(np.random.PCG64([seed, 11]))
     n = p.particles
     xi = theory(p)[0]
     g0 = base / math.sqrt(float(np.mean(np.sum(base * base, axis=1))) / p.d)   # exactly T = 1, as every type
+    v_max = max(v_max, float(np.max(np.abs(g0[:, 0]))) * (1 + 1e-12))
     hs, coll = [], 0
     for k in (1, 2):
         w, _, c = capture(p, base, seed * 16 + k, T_target=math.exp(k * delta), start=start)
