@@ -108,15 +108,15 @@ def test_shipped_dsmc_points_are_read_from_the_store():
 def test_the_verdict_is_checked_and_its_control_passes():
     """C17 from the shipped points: every form gets a chi^2; the IMM control (same estimator, same
     parameters, exact theory) passes at the 1 % level, or the verdict on IHS would mean nothing."""
-    from imm_ns.studies.claims import sonine_claim
+    from imm_ns.studies.claims import sonine_claims
     from imm_ns.studies.sonine_verdict import _total, fig9_chi2, p_value
     table, scene = fig9_chi2()
     for form in ("modified", "standard", "imm"):
         chi, n = _total(table, form)
         assert n >= 30 and chi > 0, (form, n)
     assert p_value(*_total(table, "imm")) >= 0.01
-    claim = sonine_claim()
-    assert claim.holds is not None and "modified: chi^2" in claim.evidence and "standard: chi^2" in claim.evidence
+    for claim in sonine_claims():
+        assert claim.holds is not None and "modified: chi^2" in claim.evidence and "standard: chi^2" in claim.evidence
 
 
 def test_p_value_of_chi2():

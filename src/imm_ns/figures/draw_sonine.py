@@ -59,6 +59,6 @@ def render_sonine(scene, columns):
                                   label=f"DSMC IHS / (M) − 1, $d={d}$"))
         if scene.validate_imm:
             handles.append(Line2D([], [], color="0.3", marker="o", mfc="white", markersize=3, linestyle="none",
-                                  label="DSMC IMM / exact − 1 (control)"))
+                                  label="open: DSMC IMM / exact − 1 (control)"))
         fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8)
     return fig

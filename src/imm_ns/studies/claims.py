@@ -348,37 +348,39 @@ def transport_dsmc(cache=None):
     return out
 
 
-def sonine_claim(cache=None):
-    """C17: Appendix B's (modified) first Sonine forms describe the DSMC of driven IHS, and better than the
-    standard forms; holds when the modified forms pass (p >= 0.01 over all IHS points) while the standard
-    ones fail, with the IMM control passing at the same parameters."""
+def sonine_claims(cache=None):
+    """C17, C18 (beyond the paper, issue 19; fig9): which first Sonine form the DSMC of driven IHS prefers
+    (C17: the modified form of Appendix B has the smaller chi^2 for every condition and quantity), and
+    whether that form describes it within the error bars (C18: p >= 0.01 over all points). The IMM DSMC at
+    the same parameters against exact IMM, the estimator's control, is reported beside both."""
     from imm_ns.studies.sonine_verdict import FORMS, _total, fig9_chi2, p_value
-    sentence = ("the IHS coefficients of Appendix B (the modified first Sonine approximation) describe driven "
-                "hard spheres, better than the standard first Sonine forms (beyond the paper: issue 19)")
+    s17 = ("the DSMC of driven IHS prefers Appendix B's modified first Sonine forms of eta*, kappa*, mu* to the "
+           "standard ones (beyond the paper)")
+    s18 = "Appendix B's modified first Sonine forms describe the DSMC of driven IHS within its error bars (beyond the paper)"
     check = ("fig9: chi^2 of the IHS DSMC points of kappa*, mu*, eta* (threshold and xi*_s = 1, d = 2, 3) against "
              "each form, p-value for as many degrees of freedom as points; the IMM DSMC at the same parameters "
              "against exact IMM is the estimator's control")
     try:
         table, scene = fig9_chi2(cache)
     except MissingResultError as exc:
-        return Claim("C17", "Appendix B", sentence, check, f"not checked: {exc}", None)
-    parts, ps = [], {}
-    for form in FORMS:
-        chi, n = _total(table, form)
-        ps[form] = p_value(chi, n)
-        per = "; ".join(f"{c.name} {chi_c:.1f}/{n_c}" for c in scene.conditions
-                        for chi_c, n_c in [_total(table, form, c.name)])
-        parts.append(f"{form}: chi^2 = {chi:.1f} for {n} points, p = {ps[form]:.2g} ({per})")
-    worst = max(((k, v[0] / max(v[1], 1)) for k, v in table.items() if k[2] == "modified"), key=lambda t: t[1])
-    parts.append(f"largest chi^2 per point of the modified form: {worst[1]:.2f} ({worst[0][1]} at {worst[0][0]})")
-    holds = ps["modified"] >= 0.01 and ps["standard"] < 0.01 and ps["imm"] >= 0.01
-    return Claim("C17", "Appendix B (beyond the paper)", sentence, check, "; ".join(parts), holds)
+        return [Claim(cid, "Appendix B (beyond the paper)", s, check, f"not checked: {exc}", None)
+                for cid, s in (("C17", s17), ("C18", s18))]
+    per = "; ".join(f"{c.name} {q}: {table[(c.name, q, 'modified')][0]:.1f} (M) / {table[(c.name, q, 'standard')][0]:.1f} "
+                    f"(S) / {table[(c.name, q, 'imm')][0]:.1f} (IMM control, {table[(c.name, q, 'imm')][1]} points) for "
+                    f"{table[(c.name, q, 'modified')][1]} points" for c in scene.conditions for q in scene.quantities)
+    totals = "; ".join(f"{form}: chi^2 = {chi:.1f} for {n} points, p = {p_value(chi, n):.2g}"
+                       for form in FORMS for chi, n in [_total(table, form)])
+    prefers = all(table[(c.name, q, "modified")][0] <= table[(c.name, q, "standard")][0]
+                  for c in scene.conditions for q in scene.quantities)
+    chi_m, n_m = _total(table, "modified")
+    return [Claim("C17", "Appendix B (beyond the paper)", s17, check, f"{totals}; per condition: {per}", prefers),
+            Claim("C18", "Appendix B (beyond the paper)", s18, check, f"{totals}", p_value(chi_m, n_m) >= 0.01)]
 
 
 def ledger():
     return [threshold_values(), a2_magnitudes(), delta_difference(), ihs_lines_overlap(), viscosity_trend(),
             *conductivity_shape(), mu_small(), differences_grow(), elastic_limit(), free_cooling_limit(),
-            stochastic_limit(), *dsmc_agreement(), *transport_dsmc(), sonine_claim()]
+            stochastic_limit(), *dsmc_agreement(), *transport_dsmc(), *sonine_claims()]
 
 
 def render(claims, fmt="text"):
