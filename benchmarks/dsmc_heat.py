@@ -51,7 +51,7 @@ def ihs_report(folder):
     derived and printed variants (docs/errata.md)."""
     from imm_ns.dsmc.store import Store
     from imm_ns.figures import simulated
-    from imm_ns.figures.scene import load_builtin
+    from imm_ns.figures.kinds import load_builtin
     from imm_ns.models.transport import coefficients
     store = Store(folder)
     print("| d | alpha | kappa* DSMC | (b2) derived | z | (b2) printed | z | mu* DSMC | (b3) derived | z | (b3) printed | z "

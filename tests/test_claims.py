@@ -15,7 +15,7 @@ DOC = Path(__file__).parents[1] / "docs" / "claims.md"
 
 def test_ledger_covers_the_statements():
     claims = ledger()
-    assert [c.id for c in claims] == [f"C{k}" for k in range(1, 17)]
+    assert [c.id for c in claims] == [f"C{k}" for k in range(1, 19)]
     for c in claims:
         assert c.sentence and c.check and c.evidence and isinstance(c.holds, bool)
     by_id = {c.id: c for c in claims}
@@ -30,6 +30,10 @@ def test_ledger_covers_the_statements():
     # findings documented in docs/errata.md / docs/claims.md
     assert not by_id["C12"].holds          # printed (3.13) closed form (errata E1)
     assert not by_id["C6"].holds           # IHS kappa ratio is monotonic under Appendix B
+    # fig9 (issue 19): the standard form's chi^2 is over ten times the modified one's; neither fits
+    chi = [float(x) for x in re.findall(r"(?:modified|standard): chi\^2 = ([0-9.]+)", by_id["C17"].evidence)]
+    assert by_id["C17"].holds and len(chi) == 2 and chi[1] > 10 * chi[0], by_id["C17"].evidence
+    assert not by_id["C18"].holds
 
 
 def test_docs_claims_is_generated_from_the_ledger():
@@ -56,8 +60,9 @@ def test_missing_evidence_is_not_a_failure(monkeypatch):
     by_id = {c.id: c for c in claims}
     assert by_id["C13"].holds is None and by_id["C14"].holds is None
     assert by_id["C15"].holds is None and by_id["C16"].holds is None
+    assert by_id["C17"].holds is None and by_id["C18"].holds is None and "imm-ns plot fig9" in by_id["C17"].evidence
     assert "not checked" in by_id["C13"].evidence and "not checked" in by_id["C15"].evidence
     text = render(claims)
     assert "C13 [NOT CHECKED]" in text
     n_hold = sum(c.holds is True for c in claims)
-    assert text.rstrip().endswith(f"{n_hold} of 12 claims hold (4 could not be checked: their evidence is missing)")
+    assert text.rstrip().endswith(f"{n_hold} of 12 claims hold (6 could not be checked: their evidence is missing)")

@@ -61,7 +61,7 @@ def test_plot_custom_config(tmp_path):
 
 
 @pytest.mark.parametrize("args,needles", [
-    (["plot", "fig9"], ["unknown figure 'fig9'", "fig1"]),
+    (["plot", "fig99"], ["unknown figure 'fig99'", "fig1"]),
     (["plot"], ["name a figure"]),
     (["plot", "--config", "nope.yaml"], ["--config: no such file: nope.yaml", "imm-ns config NAME"]),
 ])
@@ -162,7 +162,7 @@ def test_table_does_not_import_matplotlib():
 def test_check_command(tmp_path, monkeypatch):
     r = run("check", "--golden", str(GOLDEN))
     assert r.exit_code == 0, r.output
-    assert "8 of 8 figures match" in r.output
+    assert "9 of 9 figures match" in r.output
     for name in builtin_names():
         (tmp_path / f"{name}.csv").write_text((GOLDEN / f"{name}.csv").read_text())
     text = (tmp_path / "fig5.csv").read_text().splitlines()

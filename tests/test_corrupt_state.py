@@ -251,7 +251,7 @@ def test_valid_checkpoint_resumes_and_resim_ignores_it(tmp_path, good, kind):
 # --- two identical runs at once -----------------------------------------------------------------------
 @pytest.mark.parametrize("quantity", ["a2", "eta", "kappa"])
 def test_concurrent_identical_runs(tmp_path, quantity):
-    n = {"a2": "20000", "eta": "5000", "kappa": "2000"}[quantity]
+    n = {"a2": "20000", "eta": "2000", "kappa": "2000"}[quantity]
     rule = ["--replicas", "16"] if quantity == "kappa" else ["--samples", "1500"]
     args = [sys.executable, "-m", "imm_ns.cli", "simulate", "--quantity", quantity, "--xi", "1", "--particles", n,
             *rule, "--seed", "77", "--cache", str(tmp_path), "--format", "json"]

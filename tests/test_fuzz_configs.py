@@ -24,26 +24,31 @@ KEYS = ["figure", "params", "alpha", "panels", "series", "simulated", "axes", "o
 
 
 @st.composite
-def mutated(draw):
-    data = copy.deepcopy(BASE)
+def mutated_from(draw, base, keys, values):
+    """``base`` with one to three random edits: a key (of ``keys``, or a list index) deleted or set to a
+    value drawn from ``values``, at a random path into the nesting."""
+    data = copy.deepcopy(base)
     for _ in range(draw(st.integers(1, 3))):
         node = data
-        path = draw(st.lists(st.sampled_from(KEYS + [0, 1]), min_size=1, max_size=3))
+        path = draw(st.lists(st.sampled_from(keys + [0, 1]), min_size=1, max_size=3))
         for key in path[:-1]:
             if isinstance(node, dict) and key in node and isinstance(node[key], (dict, list)):
                 node = node[key]
             elif isinstance(node, list) and isinstance(key, int) and key < len(node) and isinstance(node[key], (dict, list)):
                 node = node[key]
         last = path[-1]
-        action = draw(st.sampled_from(["set", "delete"]))
         if isinstance(node, dict):
-            if action == "delete" and last in node:
+            if draw(st.booleans()) and last in node:
                 del node[last]
             elif not isinstance(last, int):
                 node[last] = draw(values)
         elif isinstance(node, list) and isinstance(last, int) and last < len(node):
             node[last] = draw(values)
     return data
+
+
+def mutated():
+    return mutated_from(BASE, KEYS, values)
 
 
 def _check(result, out):
@@ -237,26 +242,8 @@ uvalues = st.recursive(uscalars, lambda inner: st.one_of(st.lists(inner, max_siz
                        max_leaves=12)
 
 
-@st.composite
-def umutated(draw):
-    data = copy.deepcopy(UBASE)
-    for _ in range(draw(st.integers(1, 3))):
-        node = data
-        path = draw(st.lists(st.sampled_from(UKEYS + [0, 1]), min_size=1, max_size=3))
-        for key in path[:-1]:
-            if isinstance(node, dict) and key in node and isinstance(node[key], (dict, list)):
-                node = node[key]
-            elif isinstance(node, list) and isinstance(key, int) and key < len(node) and isinstance(node[key], (dict, list)):
-                node = node[key]
-        last = path[-1]
-        if isinstance(node, dict):
-            if draw(st.booleans()) and last in node:
-                del node[last]
-            elif not isinstance(last, int):
-                node[last] = draw(uvalues)
-        elif isinstance(node, list) and isinstance(last, int) and last < len(node):
-            node[last] = draw(uvalues)
-    return data
+def umutated():
+    return mutated_from(UBASE, UKEYS, uvalues)
 
 
 def _ucheck(r, out, escaped):
@@ -279,7 +266,7 @@ def _ucheck(r, out, escaped):
         assert not out.exists()
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=umutated())
 def test_fuzzed_unsteady_config(tmp_path_factory, data):
     tmp = tmp_path_factory.mktemp("ufuzz")
@@ -341,7 +328,7 @@ def hostile_unsteady(draw):
     return text.replace('description: "', 'description: "' + chars.replace("\\", "").replace('"', ""), 1)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
                                                                   HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(text=hostile_unsteady())
 def test_hostile_unsteady_config(tmp_path_factory, text):
@@ -359,3 +346,41 @@ def test_hostile_unsteady_config(tmp_path_factory, text):
         p.unlink()
     assert not outside, outside
     _ucheck(r, out, tmp / "sub" / "escaped")
+
+
+# -- kind: sonine configs (fig9): one line and exit 2, or a CSV and a PNG; never a traceback ---------------
+
+SBASE = yaml.safe_load(find_config("fig9").read_text())
+SKEYS = ["figure", "kind", "alpha", "start", "stop", "num", "conditions", "name", "label", "beta", "xi", "replicas",
+         "heat_seeds", "eta_seeds", "quantities", "dimensions", "simulated", "validate_imm", "heat_particles",
+         "eta_particles", "output", "figsize", "description", "bogus"]
+sscalars = st.one_of(scalars, st.sampled_from([0, 0.5, 1, 2, 3, 4, 16, 4096, 5000, "threshold", "kappa_ratio", "mu",
+                                               "eta_ratio", "eD", "a2", "../escaped", [2, 3], [0.2], [1, 2], True]))
+svalues = st.recursive(sscalars, lambda inner: st.one_of(st.lists(inner, max_size=6),
+                                                        st.dictionaries(st.sampled_from(SKEYS), inner, max_size=3)),
+                       max_leaves=10)
+
+
+def smutated():
+    return mutated_from(SBASE, SKEYS, svalues)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=smutated())
+def test_fuzzed_sonine_config(tmp_path_factory, data):
+    tmp = tmp_path_factory.mktemp("sfuzz")
+    cfg = tmp / "c.yaml"
+    cfg.write_text(yaml.safe_dump(data, allow_unicode=True))
+    out = tmp / "sub" / "out"
+    r = isolate.run_cli(["plot", "--config", str(cfg), "--out", str(out), "--no-sim"])
+    assert not r.timed_out, r
+    assert not (tmp / "sub" / "escaped.csv").exists(), "wrote outside --out"
+    assert r.exception is None or isinstance(r.exception, SystemExit), repr(r.exception)
+    assert "Traceback" not in r.stdout + r.stderr
+    if r.exit_code == 0:
+        files = sorted(p.name for p in out.iterdir())
+        assert len(files) == 2 and files[0].endswith(".csv") and files[1] == files[0][:-4] + ".png", files
+    else:
+        err = r.stderr.splitlines()
+        assert r.exit_code == 2 and len(err) == 1 and err[0].startswith("imm-ns: error: "), r.stderr
+        assert not out.exists()

@@ -26,7 +26,8 @@ simulated:
   - {model: imm, quantity: QUANTITY, alpha: [0.2, 0.4, 0.6, 0.8], particles: PARTICLES, seed: 5EXTRA}
 """
 # every kind of run a config can ask for, each long enough to be interrupted (minutes per point)
-KINDS = {"a2": ("a2", 20000, ", accuracy: 1.0e-6"), "eta": ("eta_ratio", 100000, ""), "heat": ("kappa_ratio", 100000, "")}
+KINDS = {"a2": ("a2", 20000, ", accuracy: 1.0e-6"), "eta": ("eta_ratio", 100000, ""), "heat": ("kappa_ratio", 20000, "")}
+# (N = 2e4 heat points: a replica, hence a checkpoint, in about a second; what is tested does not depend on N)
 
 
 def config(kind):
@@ -171,7 +172,8 @@ def test_ctrl_c_stops_a_dask_sweep(tmp_path, kind):
     pytest.importorskip("dask.distributed")
     cache = tmp_path / "cache"
     env = {**os.environ, "IMM_NS_CHECKPOINT_EVERY": "5"}
-    proc = subprocess.Popen([sys.executable, "-c", DASK_SWEEP, str(cache), kind, "100000"], stdout=subprocess.PIPE,
+    n = "20000" if kind == "heat" else "100000"
+    proc = subprocess.Popen([sys.executable, "-c", DASK_SWEEP, str(cache), kind, n], stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True, env=env)
     deadline = time.time() + 180
     while time.time() < deadline and len(list(cache.glob("*.ckpt.npz"))) < 2:

@@ -104,14 +104,14 @@ def test_plot_claims_check_from_an_empty_folder(tmp_path):
     assert r.returncode == 0 and "C14 [DOES NOT HOLD]" in r.stdout and "C13 [holds]" in r.stdout, r.stdout
     assert "could not be checked" not in r.stdout
     r = cli(["check"], work, env)
-    assert r.returncode == 0 and "8 of 8 figures match" in r.stdout, r.stdout + r.stderr
+    assert r.returncode == 0 and "9 of 9 figures match" in r.stdout, r.stdout + r.stderr
     assert sorted(p.name for p in work.iterdir()) == ["out"]
     assert not (tmp_path / "xdg" / "imm-ns").exists()     # reading shipped results writes no cache
 
 
 def test_check_takes_cache_and_regenerate_needs_a_folder(tmp_path):
     r = run("check", "--cache", str(tmp_path / "c"))
-    assert r.exit_code == 0 and "8 of 8" in r.output
+    assert r.exit_code == 0 and "9 of 9" in r.output
     one_line_error(run("check", "--regenerate"), "--golden DIR")
 
 

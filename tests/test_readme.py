@@ -24,9 +24,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
-PROBE_S = 8.0                   # seconds a long command runs before it is interrupted
+PROBE_S = 4.0                   # seconds a long command runs before it is interrupted
 STOP_S = 180.0                  # seconds it may take to stop after that
-LONG = ("imm-ns accuracy", "python benchmarks/", "--quantity kappa", "--quantity mu", "--quantity eD")
+LONG = ("imm-ns accuracy", "python benchmarks/", "--quantity kappa", "--quantity mu", "--quantity eD",
+        "--quantity eta", "--quantity a2")   # the last two run in full (small N) in test_dsmc(_shear).py
 
 
 def _blocks(lang):

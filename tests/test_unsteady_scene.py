@@ -160,7 +160,8 @@ def test_moment_trajectories_are_bounded_before_anything_runs(tmp_path):
 
 
 @pytest.mark.parametrize("q,theta,T0", [(0.5, 0.5, 0.01), (0.5, 0.5, 1000), (0.5, 5, 1000), (0.5, 20, 0.05),
-                                        (2.0, 0.5, 1000), (0.0, 1.0, 1e-3), (1.0, 50, 3.0), (0.25, 0.01, 100)])
+                                        (2.0, 0.5, 1000), (0.0, 1.0, 1e-3), (0.25, 0.01, 100),
+                                        pytest.param(1.0, 50, 3.0, marks=pytest.mark.slow)])   # 25 s: --slow
 def test_evaluations_estimate_bounds_the_integrator(q, theta, T0):
     """The a priori cost of the refusal above is not below the integrator's own count (scipy's nfev)."""
     from unittest import mock

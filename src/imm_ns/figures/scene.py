@@ -16,7 +16,7 @@ import numpy as np
 from imm_ns.errors import InputError
 from imm_ns.figures.config import (MAX_ALPHA_OFFSET, MAX_DESCRIPTION, MAX_PANELS, MAX_PARTICLE_NUMBERS,
                                    MAX_PARTICLES, MAX_POINTS, MAX_SEED, MAX_SERIES, MAX_SIM_POINTS, MAX_SIMULATED,
-                                   MAX_VALUES, MIN_PARTICLES, _check_numbers, _label, _list, _mapping, _pair, _show,
+                                   MAX_VALUES, MIN_PARTICLES, _label, _list, _mapping, _pair, _show,
                                    _str, _style)
 from imm_ns.figures.simulated import SIM_FIELDS
 from imm_ns.models.state import alpha_grid, as_number, check_model, check_params
@@ -253,15 +253,9 @@ def fill_labels(text, values, where):
 
 def parse_scene(data, source="<config>"):
     """Build a :class:`Scene` (``kind: alpha``, the default: quantities against alpha) from the mapping
-    ``data`` (a loaded YAML document). :func:`imm_ns.figures.kinds.parse_config` dispatches on ``kind``."""
+    ``data`` (a loaded YAML document, already checked to be a mapping of finite-size numbers by
+    :func:`imm_ns.figures.kinds.parse_config`, which dispatches on ``kind``)."""
     w = str(source)
-    if data is None:
-        raise InputError(f"{w}: the config is empty; expected a YAML mapping with the keys figure, params, alpha, "
-                         "panels, series (see imm-ns list and the shipped configs)")
-    if not isinstance(data, dict):
-        raise InputError(f"{w}: expected a YAML mapping of keys (figure, params, alpha, panels, series), got a "
-                         f"{ {list: 'list', str: 'string'}.get(type(data), type(data).__name__)}")
-    _check_numbers(data, w)
     if data.get("kind", "alpha") != "alpha":
         raise InputError(f"{w}: kind: {_show(data['kind'])} is not a kind: alpha config (imm_ns.figures.kinds)")
     data = {k: v for k, v in data.items() if k != "kind"}

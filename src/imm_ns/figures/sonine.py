@@ -78,7 +78,7 @@ class SonineScene:
                 sims.append(Simulated(model=model, alpha=c.alpha, quantity=q, seed=seed,
                                       particles=self.heat_particles if heat else self.eta_particles,
                                       replicas=c.replicas if heat else None, skip_refused=(model == "imm")))
-        return Scene(name=f"{self.name}-{c.name}", source=self.source, alpha=self.alpha,
+        return Scene(name=self.name, source=self.source, alpha=self.alpha,
                      params={"q": Q_HS, "beta": c.beta, "xi": c.xi}, panels=tuple(Panel(d) for d in self.dimensions),
                      series=tuple(series), simulated=tuple(sims))
 
