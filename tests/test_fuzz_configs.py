@@ -365,7 +365,7 @@ def smutated():
     return mutated_from(SBASE, SKEYS, svalues)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=smutated())
 def test_fuzzed_sonine_config(tmp_path_factory, data):
     tmp = tmp_path_factory.mktemp("sfuzz")

@@ -104,7 +104,7 @@ def installed(tmp_path_factory):
 
 
 def _run(cmd, env, cwd):
-    long = any(k in cmd for k in LONG) and "--quick" not in cmd and "--replot" not in cmd
+    long = any(k in cmd for k in LONG) and "--replot" not in cmd   # accuracy --quick: in full in test_accuracy
     if cmd.startswith("python "):
         args = [sys.executable, *shlex.split(cmd)[1:]]
         cwd = ROOT                      # the benchmark scripts live in the repository, not in the package
@@ -138,10 +138,28 @@ def test_the_readme_lists_commands():
     assert len(COMMANDS) >= 25 and any(c.startswith("imm-ns errata") for c in COMMANDS), COMMANDS
 
 
-@pytest.mark.parametrize("cmd", COMMANDS)
-def test_listed_command_runs_from_a_plain_install(installed, cmd):
+@pytest.fixture(scope="module")
+def ran(installed):
+    """Every listed command run once, two at a time (the machine's two cores; each command is a process of
+    its own, and the outputs they share are written atomically): {command: result or the exception}."""
+    from concurrent.futures import ThreadPoolExecutor
     env, work = installed
-    rc, out, err, interrupted = _run(cmd, env, work)
+
+    def one(cmd):
+        try:
+            return _run(cmd, env, work)
+        except BaseException as exc:          # pytest.fail, a timeout: re-raised by the command's own test
+            return exc
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return dict(zip(COMMANDS, pool.map(one, COMMANDS)))
+
+
+@pytest.mark.parametrize("cmd", COMMANDS)
+def test_listed_command_runs_from_a_plain_install(ran, cmd):
+    result = ran[cmd]
+    if isinstance(result, BaseException):
+        raise result
+    rc, out, err, interrupted = result
     # a plain script stopped by Ctrl-C may show Python's KeyboardInterrupt traceback; the imm-ns commands never
     stopped_script = interrupted and cmd.startswith("python ") and err.rstrip().endswith("KeyboardInterrupt")
     assert "Traceback" not in err or stopped_script, f"{cmd}\n{err[-3000:]}"
@@ -159,7 +177,7 @@ def test_listed_python_example_runs(installed, k):
     assert r.returncode == 0, r.stderr[-2000:]
 
 
-def test_nothing_lands_in_the_working_folder_but_what_was_asked(installed):
+def test_nothing_lands_in_the_working_folder_but_what_was_asked(installed, ran):
     """After every listed command: the empty folder holds only the outputs the commands named."""
     env, work = installed
     allowed = {"my.yaml", "figures", "outdir", "src", "accuracy-quick"}
