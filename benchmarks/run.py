@@ -55,7 +55,8 @@ def main():
     rows.append(("`imm-ns table --d 2` (whole process)", wall(exe + ["table", "--d", "2"]), imp, '`python -c "import numpy"`'))
     mpl = wall([sys.executable, "-c", "import matplotlib.pyplot"])
     with tempfile.TemporaryDirectory() as tmp:
-        rows.append(("`imm-ns plot all` (whole process, 8 PNG + CSV)", wall(exe + ["plot", "all", "--out", tmp], 3), mpl,
+        from imm_ns.figures.kinds import builtin_names
+        rows.append((f"`imm-ns plot all` (whole process, {len(builtin_names())} PNG + CSV)", wall(exe + ["plot", "all", "--out", tmp], 3), mpl,
                      '`python -c "import matplotlib.pyplot"`'))
     print("| what | time | baseline | ratio |")
     print("|---|---|---|---|")
