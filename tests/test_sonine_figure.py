@@ -97,8 +97,8 @@ def test_shipped_dsmc_points_are_read_from_the_store():
     cols, meta = evaluate(scene, sim="cache")
     for c in scene.conditions:
         rows = [int(np.argmin(np.abs(scene.alpha - a))) for a in c.alpha]
-        for q in scene.quantities:
-            for d in scene.dimensions:
+        for q in c.simulate or scene.quantities:
+            for d in scene.dims_of(c):
                 y = cols[f"{c.name}_{q}_dsmc_ihs_rel_d{d}"]
                 e = cols[f"{c.name}_{q}_dsmc_ihs_rel_d{d}_err"]
                 assert np.all(np.isfinite(y[rows])) and np.all(e[rows] > 0), (c.name, q, d)

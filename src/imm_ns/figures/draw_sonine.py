@@ -30,7 +30,7 @@ def render_sonine(scene, columns):
             for i, q in enumerate(scene.quantities):
                 ax = axes[i][j]
                 ax.axhline(0.0, color="0.5", linewidth=0.8)
-                for k, d in enumerate(scene.dimensions):
+                for k, d in enumerate(scene.dims_of(c)):
                     color = COLORS[d]
                     ax.plot(alpha, columns[f"{c.name}_{q}_standard_rel_d{d}"], color=color, linestyle="--",
                             linewidth=1.2)
@@ -44,6 +44,9 @@ def render_sonine(scene, columns):
                                     markersize=size, color=color, mfc=color if model == "ihs" else "white",
                                     mec=color, ecolor=color, capsize=1.5, elinewidth=0.7,
                                     alpha=1.0 if model == "ihs" else 0.7)
+                if c.simulate and q not in c.simulate:
+                    ax.text(0.04, 0.25, "no DSMC at this condition", transform=ax.transAxes, ha="left",
+                            va="center", fontsize="x-small", color="0.4")
                 ax.minorticks_on()
                 ax.set_xlim(0.0, 1.0)
                 if i == 0:

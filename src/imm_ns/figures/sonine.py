@@ -41,6 +41,8 @@ class Condition:
     alpha: tuple           # alpha of the DSMC points
     heat_seeds: tuple      # base seeds of the heat-flux series (IHS, IMM)
     eta_seeds: tuple       # and of the shear-flow series (IHS, IMM)
+    dims: tuple = ()       # its panels' dimensions (empty: the figure's)
+    simulate: tuple = ()   # the quantities it simulates (empty: every quantity of the figure)
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,9 @@ class SonineScene:
         """Every condition's simulated series (what ``plot`` prefetches)."""
         return tuple(m for c in self.conditions for m in self.alpha_scene(c).simulated)
 
+    def dims_of(self, c):
+        return c.dims or self.dimensions
+
     def alpha_scene(self, c):
         """The ``kind: alpha`` scene of condition ``c``: what is evaluated (and simulated) for it."""
         from imm_ns.figures.scene import Panel, Scene, Series, Simulated
@@ -72,6 +77,8 @@ class SonineScene:
             series += [Series("ihs", q), Series("ihs", q, variant=frozenset({"standard"}))]
             if self.validate_imm:
                 series.append(Series("imm", q))
+            if c.simulate and q not in c.simulate:
+                continue
             heat = q in ("kappa_ratio", "mu", "eD")
             seeds = c.heat_seeds if heat else c.eta_seeds
             for model, seed in zip(("ihs", "imm")[: 2 if self.validate_imm else 1], seeds):
@@ -79,7 +86,7 @@ class SonineScene:
                                       particles=self.heat_particles if heat else self.eta_particles,
                                       replicas=c.replicas if heat else None, skip_refused=(model == "imm")))
         return Scene(name=self.name, source=self.source, alpha=self.alpha,
-                     params={"q": Q_HS, "beta": c.beta, "xi": c.xi}, panels=tuple(Panel(d) for d in self.dimensions),
+                     params={"q": Q_HS, "beta": c.beta, "xi": c.xi}, panels=tuple(Panel(d) for d in self.dims_of(c)),
                      series=tuple(series), simulated=tuple(sims))
 
 
@@ -92,7 +99,8 @@ def _seeds(raw, where):
 
 
 def _condition(raw, where, names, grid):
-    raw = _mapping(raw, where, {"name", "label", "beta", "xi", "replicas", "alpha", "heat_seeds", "eta_seeds"})
+    raw = _mapping(raw, where, {"name", "label", "beta", "xi", "replicas", "alpha", "heat_seeds", "eta_seeds",
+                                "dimensions", "simulate"})
     for key in ("name", "beta", "xi"):
         if key not in raw:
             raise InputError(f"{where}: missing key {key!r}; required: name, beta, xi")
@@ -115,9 +123,15 @@ def _condition(raw, where, names, grid):
         raise InputError(f"{where}.alpha: expected values in (0, 1], got {list(alpha)}")
     if any(np.min(np.abs(grid - x)) > 1e-9 for x in alpha):
         raise InputError(f"{where}.alpha: every DSMC alpha must be a point of the alpha grid")
+    dims = tuple(_list(raw.get("dimensions", []), f"{where}.dimensions", nonempty=False, most=2))
+    if any(d not in (2, 3) or isinstance(d, bool) for d in dims) or len(set(dims)) != len(dims):
+        raise InputError(f"{where}.dimensions: expected distinct values among 2, 3, got {_show(list(dims))}")
+    simulate = tuple(_list(raw.get("simulate", []), f"{where}.simulate", nonempty=False, most=4))
+    if any(q not in QUANTITIES for q in simulate):
+        raise InputError(f"{where}.simulate: expected quantities among {', '.join(QUANTITIES)}, got {_show(list(simulate))}")
     return Condition(name, _label(raw.get("label", name), f"{where}.label"), p.beta, p.xi, replicas, alpha,
                      _seeds(raw.get("heat_seeds", [0, 1]), f"{where}.heat_seeds"),
-                     _seeds(raw.get("eta_seeds", [2, 3]), f"{where}.eta_seeds"))
+                     _seeds(raw.get("eta_seeds", [2, 3]), f"{where}.eta_seeds"), dims, simulate)
 
 
 def parse_sonine(data, source="<config>"):
@@ -180,7 +194,7 @@ def evaluate_sonine(scene, sim="run", cache=None, resim=False, report=None, work
         for key, v in meta["columns"].items():
             described[f"{c.name}_{key}"] = {**v, "condition": c.name}
         for q in scene.quantities:
-            for d in scene.dimensions:
+            for d in scene.dims_of(c):
                 mod = got[f"{q}_ihs_d{d}"]
                 with np.errstate(divide="ignore", invalid="ignore"):
                     cols[f"{c.name}_{q}_standard_rel_d{d}"] = got[f"{q}_ihs_standard_d{d}"] / mod - 1
@@ -201,7 +215,7 @@ def chi2_of_forms(columns, scene):
         for q in scene.quantities:
             for form in ("modified", "standard", "imm"):
                 chi, n = 0.0, 0
-                for d in scene.dimensions:
+                for d in scene.dims_of(c):
                     model = "imm" if form == "imm" else "ihs"
                     key = f"{c.name}_{q}_dsmc_{model}_d{d}"
                     if key not in columns:

@@ -40,7 +40,9 @@ def verdict_markdown(cache=None):
              "|---|---|---|---|---|---|---|---|---|---|"]
     for c in scene.conditions:
         for q in scene.quantities:
-            for d in scene.dimensions:
+            for d in scene.dims_of(c):
+                if f"{c.name}_{q}_dsmc_ihs_d{d}" not in cols:          # not simulated at this condition
+                    continue
                 y, e = cols[f"{c.name}_{q}_dsmc_ihs_d{d}"], cols[f"{c.name}_{q}_dsmc_ihs_d{d}_err"]
                 m, s = cols[f"{c.name}_{q}_ihs_d{d}"], cols[f"{c.name}_{q}_ihs_standard_d{d}"]
                 ri, re = cols.get(f"{c.name}_{q}_dsmc_imm_rel_d{d}"), cols.get(f"{c.name}_{q}_dsmc_imm_rel_d{d}_err")
@@ -55,6 +57,8 @@ def verdict_markdown(cache=None):
     for c in scene.conditions:
         for q in scene.quantities:
             (cm, n), (cs, _), (ci, ni) = (table[(c.name, q, f)] for f in FORMS)
+            if not n:
+                continue
             lines.append(f"| {c.name} | {q} | {cm:.1f} | {cs:.1f} | {ci:.1f} ({ni}) | {n} |")
     for form in FORMS:
         chi, n = _total(table, form)
