@@ -22,9 +22,9 @@ SIM_FIELDS = ("", "_err", "_xi_reached", "_particles", "_samples")
 FIGURE_QUANTITIES = {"a2": ("a2", "a2", 100_000), "eta_ratio": ("eta", "eta", 10_000),
                      "kappa_ratio": ("heat", "kappa", 100_000), "mu": ("heat", "mu", 100_000),
                      "eD": ("heat", "eD", 100_000)}
-METHODS = {"a2": "steady state, conditional moments (docs/dsmc.md)",
-           "eta": "uniform shear flow, a* -> 0 (docs/dsmc_transport.md)",
-           "heat": "relaxation of a prepared Chapman-Enskog state (docs/dsmc_heatflux.md)"}
+METHODS = {"a2": "steady state, conditional moments (imm-ns docs dsmc)",
+           "eta": "uniform shear flow, a* -> 0 (imm-ns docs dsmc_transport)",
+           "heat": "relaxation of a prepared Chapman-Enskog state (imm-ns docs dsmc_heatflux)"}
 
 
 def sim_params(model, d, alpha, p, particles, base_seed, kind, extra=None):

@@ -228,7 +228,7 @@ def parse_unsteady(data, source="<config>"):
         if cost > MAX_TRAJECTORY_EVALUATIONS:
             raise InputError(f"{w}: the moment equations would take about {cost:.2g} integrator evaluations so far "
                              f"(stiff for a large theta, here xi*_s = {xs:.3g}, or a hot T0); allowed: at most "
-                             f"{MAX_TRAJECTORY_EVALUATIONS:.0e} in all (docs/unsteady.md): fewer T0, a2_0 or a "
+                             f"{MAX_TRAJECTORY_EVALUATIONS:.0e} in all (imm-ns docs unsteady): fewer T0, a2_0 or a "
                              "smaller theta")
         trajectories.append(tr)
     simulated = []

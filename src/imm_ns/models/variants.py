@@ -26,7 +26,7 @@ ERRATA = {
 FORMS = {
     "standard": ("ihs", "standard first Sonine approximation (Maxwellian-weighted trial functions): the a2 terms of "
                         "(b4), (b5) are -a2/32 and (4+5d-3(4-d)alpha) a2/512 instead of Appendix B's modified 7 a2/16 and "
-                        "(296+217d-3(160+11d)alpha) a2/256 (docs/sonine.md; not an erratum: the paper uses the modified "
+                        "(296+217d-3(160+11d)alpha) a2/256 (imm-ns docs sonine; not an erratum: the paper uses the modified "
                         "form)"),
 }
 VARIANTS = {**ERRATA, **FORMS}

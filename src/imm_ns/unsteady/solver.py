@@ -58,7 +58,7 @@ def _check(d, q, alpha, theta):
                          f"{Q_MAX:g}")
     if d > D_MAX or q > Q_MAX or theta > THETA_MAX:
         raise InputError(f"d = {d}, q = {q:g}, theta = {theta:g}: outside the domain of the unsteady solver "
-                         f"(docs/unsteady.md); allowed: d <= {D_MAX}, q <= {Q_MAX:g}, theta <= {THETA_MAX:g}")
+                         f"(imm-ns docs unsteady); allowed: d <= {D_MAX}, q <= {Q_MAX:g}, theta <= {THETA_MAX:g}")
     return d, q, alpha, theta
 
 
@@ -394,7 +394,7 @@ def _model(d, q, alpha, theta):
             bound = f"theta >= {(lo - z) / 2 if q == 0 else lo ** (1 - p) / 2:.4g}"
             shown = f"= {value:.3g}"
         raise InputError(f"theta: xi*_s(theta) {shown} at d = {d}, q = {q:g}, alpha = {alpha:g}, theta = {theta:g} "
-                         f"is outside the domain of the unsteady solver (docs/stability.md, 'Domain of the unsteady "
+                         f"is outside the domain of the unsteady solver (imm-ns docs stability, 'Domain of the unsteady "
                          f"solver'); allowed: {lo:g} <= xi*_s <= {hi:g}, here {bound}") from None
 
 
