@@ -82,6 +82,8 @@ BASE = yaml.safe_load(find_config("fig9").read_text())
     ({"conditions": [{"name": "a", "beta": 0.5, "xi": 1.0}, {"name": "a", "beta": 0.5, "xi": 2.0}]}, "expected a new"),
     ({"conditions": [{"name": "a", "beta": 0.5, "xi": 1.0, "replicas": 3}]}, "replicas: expected an integer in [16"),
     ({"conditions": [{"name": "a", "beta": 0.5, "xi": 1.0, "heat_seeds": [1]}]}, "expected two integer seeds"),
+    ({"output": ".."}, "output: expected a file stem"),
+    ({"dimensions": [2, 2]}, "dimensions: expected distinct values among 2, 3"),
 ])
 def test_bad_sonine_config_is_one_line_error(change, needle):
     with pytest.raises(InputError) as exc:

@@ -175,6 +175,22 @@ def _style(value, where):
     return out
 
 
+def figure_name(value, where):
+    """A config's ``figure`` name (also the default output stem): letters, digits, '_', '.', '-'."""
+    name = _str(value, where)
+    if not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
+        raise InputError(f"{where}: expected letters, digits, '_', '.', '-', got {_show(name)}")
+    return name
+
+
+def output_stem(value, where):
+    """An ``output`` file stem, so that ``output: ../x`` or an absolute path cannot write outside ``--out``."""
+    value = _str(value, where, most=100)
+    if not re.fullmatch(r"[A-Za-z0-9_.-]+", value) or value in (".", ".."):
+        raise InputError(f"{where}: expected a file stem (letters, digits, '_', '.', '-'), got {_show(value)}")
+    return value
+
+
 def _read_text(path):
     """The config's text: at most MAX_CONFIG_BYTES read (a bounded read: /dev/zero is refused at once), UTF-8."""
     try:

@@ -17,7 +17,7 @@ from imm_ns.errors import InputError
 from imm_ns.figures.config import (MAX_ALPHA_OFFSET, MAX_DESCRIPTION, MAX_PANELS, MAX_PARTICLE_NUMBERS,
                                    MAX_PARTICLES, MAX_POINTS, MAX_SEED, MAX_SERIES, MAX_SIM_POINTS, MAX_SIMULATED,
                                    MAX_VALUES, MIN_PARTICLES, _label, _list, _mapping, _pair, _show,
-                                   _str, _style)
+                                   _str, _style, figure_name)
 from imm_ns.figures.simulated import SIM_FIELDS
 from imm_ns.models.state import alpha_grid, as_number, check_model, check_params
 from imm_ns.models.transport import ONLY, QUANTITIES
@@ -263,9 +263,7 @@ def parse_scene(data, source="<config>"):
     for key in ("figure", "params", "alpha", "panels", "series"):
         if key not in data:
             raise InputError(f"{w}: missing key {key!r}; required: figure, params, alpha, panels, series")
-    name = _str(data["figure"], f"{w}: figure")
-    if not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
-        raise InputError(f"{w}: figure: expected letters, digits, '_', '.', '-', got {_show(name)}")
+    name = figure_name(data["figure"], f"{w}: figure")
     params = _params(data["params"], f"{w}: params", required=True)
     grid = _mapping(data["alpha"], f"{w}: alpha", {"start", "stop", "num"})
     missing = sorted({"start", "stop", "num"} - set(grid))

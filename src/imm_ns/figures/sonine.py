@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from imm_ns.errors import InputError
-from imm_ns.figures.config import MAX_SIM_POINTS, MAX_SEED, _label, _list, _mapping, _pair, _show, _str
+from imm_ns.figures.config import (MAX_SEED, MAX_SIM_POINTS, _label, _list, _mapping, _pair, _show, _str,
+                                   figure_name, output_stem)
 from imm_ns.models.state import alpha_grid, as_number
 
 TOP_KEYS = {"figure", "kind", "description", "alpha", "conditions", "quantities", "dimensions", "simulated",
@@ -90,6 +91,14 @@ class SonineScene:
                      series=tuple(series), simulated=tuple(sims))
 
 
+def _dimensions(raw, where, nonempty=True):
+    """Distinct dimensions among 2 and 3 (Appendix B's IHS results are for hard disks and spheres)."""
+    dims = tuple(_list(raw, where, nonempty=nonempty, most=2))
+    if any(d not in (2, 3) or isinstance(d, bool) for d in dims) or len(set(dims)) != len(dims):
+        raise InputError(f"{where}: expected distinct values among 2, 3 (IHS, Appendix B), got {_show(list(dims))}")
+    return dims
+
+
 def _seeds(raw, where):
     v = _list(raw, where, most=2)
     out = tuple(as_number(x, where) for x in v)
@@ -123,9 +132,7 @@ def _condition(raw, where, names, grid):
         raise InputError(f"{where}.alpha: expected values in (0, 1], got {list(alpha)}")
     if any(np.min(np.abs(grid - x)) > 1e-9 for x in alpha):
         raise InputError(f"{where}.alpha: every DSMC alpha must be a point of the alpha grid")
-    dims = tuple(_list(raw.get("dimensions", []), f"{where}.dimensions", nonempty=False, most=2))
-    if any(d not in (2, 3) or isinstance(d, bool) for d in dims) or len(set(dims)) != len(dims):
-        raise InputError(f"{where}.dimensions: expected distinct values among 2, 3, got {_show(list(dims))}")
+    dims = _dimensions(raw.get("dimensions", []), f"{where}.dimensions", nonempty=False)
     simulate = tuple(_list(raw.get("simulate", []), f"{where}.simulate", nonempty=False, most=4))
     if any(q not in QUANTITIES for q in simulate):
         raise InputError(f"{where}.simulate: expected quantities among {', '.join(QUANTITIES)}, got {_show(list(simulate))}")
@@ -141,9 +148,7 @@ def parse_sonine(data, source="<config>"):
     for key in ("figure", "alpha", "conditions"):
         if key not in data:
             raise InputError(f"{w}: missing key {key!r}; required: figure, alpha, conditions")
-    name = _str(data["figure"], f"{w}: figure")
-    if not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
-        raise InputError(f"{w}: figure: expected letters, digits, '_', '.', '-', got {_show(name)}")
+    name = figure_name(data["figure"], f"{w}: figure")
     a = _mapping(data["alpha"], f"{w}: alpha", {"start", "stop", "num"})
     alpha = alpha_grid(a.get("start", 0.0), a.get("stop", 1.0), a.get("num", 101), where=f"{w}: alpha",
                        max_points=1001)
@@ -154,9 +159,7 @@ def parse_sonine(data, source="<config>"):
     for q in qs:
         if q not in QUANTITIES or qs.count(q) > 1:
             raise InputError(f"{w}: quantities: {_show(q)} unknown or repeated; allowed: {', '.join(QUANTITIES)}")
-    dims = tuple(_list(data.get("dimensions", [2, 3]), f"{w}: dimensions", most=2))
-    if any(d not in (2, 3) or isinstance(d, bool) for d in dims) or len(set(dims)) != len(dims):
-        raise InputError(f"{w}: dimensions: expected distinct values among 2, 3 (IHS, Appendix B), got {_show(list(dims))}")
+    dims = _dimensions(data.get("dimensions", [2, 3]), f"{w}: dimensions")
     sim = _mapping(data.get("simulated") or {}, f"{w}: simulated", {"validate_imm", "heat_particles", "eta_particles"})
     validate = sim.get("validate_imm", True)
     if not isinstance(validate, bool):
@@ -167,9 +170,7 @@ def parse_sonine(data, source="<config>"):
         if n != int(n) or not 1000 <= n <= 10_000_000:
             raise InputError(f"{w}: simulated.{key}: expected an integer in [1000, 10000000], got {n:g}")
         counts[key] = int(n)
-    out = _str(data.get("output", name), f"{w}: output")
-    if not re.fullmatch(r"[A-Za-z0-9_.-]+", out):
-        raise InputError(f"{w}: output: expected a file stem (letters, digits, '_', '.', '-'), got {_show(out)}")
+    out = output_stem(data.get("output", name), f"{w}: output")
     fs = data.get("figsize")
     return SonineScene(name=name, source=w, alpha=alpha, conditions=tuple(conds), quantities=qs, dimensions=dims,
                        validate_imm=validate, **counts,

@@ -159,21 +159,9 @@ def warn_nan_columns(scene):
         warnings.warn(message, NoNormalSolutionWarning, stacklevel=2)
 
 
-def _output(value, where):
-    """The output file stem: the alpha configs' rule (:func:`imm_ns.figures.scene.parse_scene`), so that
-    ``output: ../x`` or an absolute path cannot write outside ``--out``."""
-    import re
-
-    from imm_ns.figures.config import _show, _str
-    value = _str(value, where, most=100)
-    if not re.fullmatch(r"[A-Za-z0-9_.-]+", value) or value in (".", ".."):
-        raise InputError(f"{where}: expected a file stem (letters, digits, '_', '.', '-'), got {_show(value)}")
-    return value
-
-
 def parse_unsteady(data, source="<config>"):
     """A ``kind: unsteady`` config (already read and size-checked by :func:`imm_ns.figures.kinds.load_scene`)."""
-    from imm_ns.figures.config import _label, _list, _mapping, _pair, _show, _str, _style
+    from imm_ns.figures.config import _label, _list, _mapping, _pair, _show, _str, _style, output_stem
     from imm_ns.unsteady.moments import evaluations_estimate
     from imm_ns.unsteady.solver import _check
     _mapping(data, source, TOP_KEYS)
@@ -255,7 +243,7 @@ def parse_unsteady(data, source="<config>"):
         simulated=simulated, xlabel=_label(axes.get("xlabel", r"$\xi^*/\xi^*_\mathrm{s}$"), f"{source}: axes.xlabel"),
         ylabel=_label(axes.get("ylabel", ""), f"{source}: axes.ylabel"),
         description=_str(data.get("description", ""), f"{source}: description", most=1000),
-        output=_output(data.get("output", name), f"{source}: output"),
+        output=output_stem(data.get("output", name), f"{source}: output"),
         figsize=_pair(fs, f"{source}: figsize", kind=("figsize", min(len(panels), 2))) if fs is not None else None,
         nan_columns=nan_columns)
     warn_nan_columns(scene)           # once the whole config is valid (the evaluation could do it instead)
