@@ -89,8 +89,11 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
         # plot all's time): two cores make it about twice as fast; errors come back as themselves
         import matplotlib                                   # loaded once, before the fork
         from concurrent.futures import ProcessPoolExecutor
+        from imm_ns.figures.kinds import cost
+        order = sorted(range(len(jobs)), key=lambda i: -cost(jobs[i][0]))      # the costliest first
         with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as ex:
-            products = list(ex.map(_product, jobs))
+            done = dict(zip(order, ex.map(_product, [jobs[i] for i in order])))
+        products = [done[i] for i in range(len(jobs))]
     else:
         products = [_product(job) for job in jobs]
     files = [(out / f"{scene.output}.{ext}", data) for scene, text, png in products

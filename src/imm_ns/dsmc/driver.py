@@ -48,9 +48,9 @@ class Measurement:
         return {}
 
     def identity(self):
+        inputs = self.theory_inputs()
         return {"kind": self.kind, "version": self.version, "sim_version": SIM_VERSION,
-                "params": self.params.as_json(), "rule": self.rule,
-                **({"theory_inputs": self.theory_inputs()} if self.theory_inputs() else {})}
+                "params": self.params.as_json(), "rule": self.rule, **({"theory_inputs": inputs} if inputs else {})}
 
     def key(self):
         if getattr(self, "_key", None) is None:       # the identity can cost theory evaluations: once

@@ -85,6 +85,19 @@ def renderer(scene):
     return render
 
 
+def cost(scene):
+    """A rough relative cost of computing and drawing ``scene``: its axes (matplotlib's layout and drawing of
+    ticks and labels are most of ``plot``'s time), and for an unsteady figure its trajectories (solve_ivp).
+    ``plot`` hands the costliest figures to its workers first, so that they finish together (fig9 last made
+    two workers wait for one)."""
+    kind = kind_of(scene)
+    if kind == "sonine":
+        return 2 * len(scene.quantities) * len(scene.conditions)
+    if kind == "unsteady":
+        return len(scene.panels) + sum(len(t.stems()) for t in scene.trajectories)
+    return len(scene.panels)
+
+
 def png_bytes(scene, columns):
     """The PNG of ``scene`` drawn from ``columns`` by its kind's drawing (:func:`.draw.png_bytes`)."""
     from imm_ns.figures import draw

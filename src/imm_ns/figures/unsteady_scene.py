@@ -137,11 +137,32 @@ def _steady(d, q, alpha, theta, where):
         raise InputError(f"{where}: {exc}") from None
 
 
+_SOLVED = {}
+
+
+def _solution(x, d, q, alpha, theta):
+    """The normal solution (:func:`imm_ns.unsteady.solver.normal_solution`, numpy's warnings held back: the NaN
+    reasons are its ``why``) on the grid x * xi*_s(theta), computed once per process for parsing (the NaN
+    columns) and evaluating alike: ``plot`` parses before it forks its workers, which inherit it. A copy
+    each time (callers own their arrays)."""
+    import copy
+    import warnings
+
+    from imm_ns.unsteady.solver import normal_solution, steady_point
+    key = (np.asarray(x, float).tobytes(), d, q, alpha, theta)
+    if key not in _SOLVED:
+        if len(_SOLVED) > 64:
+            _SOLVED.clear()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _SOLVED[key] = normal_solution(np.asarray(x, float) * steady_point(d, q, alpha, theta), d, q, alpha, theta)
+    return copy.deepcopy(_SOLVED[key])
+
+
 def _nan_columns(s, q, alpha, x, panels, where):
     """{column: message} for each column of series ``s`` that will hold NaN, saying why (the reasons of
     :func:`imm_ns.unsteady.solver.normal_solution`: no unique normal solution on that side, ...)."""
-    from imm_ns.unsteady.solver import normal_solution, steady_point
-    r = normal_solution(x * steady_point(s.d, q, alpha, s.theta), s.d, q, alpha, s.theta)
+    r = _solution(x, s.d, q, alpha, s.theta)
     out = {}
     for qty in dict.fromkeys(p.quantity for p in panels):
         bad = int(np.count_nonzero(np.isnan(r[qty])))
@@ -261,8 +282,6 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None, wo
     """(columns, meta): ``xi_ratio`` first, then per series and panel quantity the normal solution,
     the trajectories (``_x``, ``_a2``, resampled to the grid's length) and the DSMC transients
     (``_x``, ``_a2``, ``_a2_err``, NaN-padded)."""
-    import warnings
-
     from imm_ns.unsteady import solver as unsteady
     from imm_ns.unsteady.moments import moment_trajectory
     x = scene.x
@@ -270,9 +289,7 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None, wo
     described = {}
     for s in scene.series:
         xs = unsteady.steady_point(s.d, scene.q, scene.alpha, s.theta)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            solved = unsteady.normal_solution(x * xs, s.d, scene.q, scene.alpha, s.theta)
+        solved = _solution(x, s.d, scene.q, scene.alpha, s.theta)
         for p in scene.panels:
             cols[s.stem(p.quantity)] = np.asarray(solved[p.quantity], float)
             described[s.stem(p.quantity)] = {"model": "imm", "quantity": p.quantity, "d": s.d, "q": scene.q,

@@ -22,7 +22,6 @@ import numpy as np
 from imm_ns.dsmc.driver import Measurement
 from imm_ns.dsmc.estimate import MIN_TAIL, estimate
 from imm_ns.dsmc.forecast import seconds_per_collision, predict
-from imm_ns.dsmc.gas import Gas
 from imm_ns.dsmc.params import check_sim_params, collision_frequency, theory
 from imm_ns.errors import CorruptEntry
 
@@ -41,6 +40,7 @@ class A2(Measurement):
 
     # --- state -------------------------------------------------------------------------------
     def start(self):
+        from imm_ns.dsmc.gas import Gas      # numba: imported where a gas is made, not by a cache lookup
         self.gas = Gas(self.params, self.params.seed)
         self.a2s, self.Ts = [], []
 
@@ -107,6 +107,7 @@ class A2(Measurement):
                 "wall": np.array([self.wall])}
 
     def restore(self, arrays):
+        from imm_ns.dsmc.gas import Gas      # numba: imported where a gas is made, not by a cache lookup
         self.gas = Gas(self.params, self.params.seed)
         self.gas.restore(arrays)
         a2s, Ts = arrays["a2s"], arrays["Ts"]

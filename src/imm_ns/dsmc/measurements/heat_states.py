@@ -15,7 +15,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from imm_ns.dsmc.gas import Gas
 from imm_ns.dsmc.params import collision_frequency, theory, thermostat
 from imm_ns.dsmc.stop import check_stop
 from imm_ns.dsmc.measurements.heat_theory import shape_weights, theta_q
@@ -25,6 +24,7 @@ class Relaxing:
     """A crn gas measured after every advance: T, <v^4> and the heat flux qx (``Gas.flux``)."""
 
     def __init__(self, p, v, seed, bath_of=None):
+        from imm_ns.dsmc.gas import Gas      # numba: imported where a gas is made, not by a cache lookup
         self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of)
         self.T, self.m4, self.qx = self.g.flux()
 

@@ -4,7 +4,23 @@ the temperature mode and the coefficient c_B of calA in the calB equation (:func
 weights of the shape derivatives in the prepared sources (:func:`shape_weights`)."""
 from __future__ import annotations
 
-from imm_ns.dsmc.params import collision_frequency, theory
+import functools
+
+from imm_ns.dsmc.params import SimParams, collision_frequency, theory
+
+
+def _per_point(fn):
+    """``fn(p, *args)`` computed once per physical point (model, d, alpha, xi, beta, q; not the seed, the
+    particles or the scheme): a figure's sweep builds each measurement's key, then its runs, from the same
+    few points (``plot all`` evaluated these 348 times for 60 points). The values are tuples of floats."""
+    @functools.lru_cache(maxsize=4096)
+    def cached(point, *args):
+        return fn(SimParams(*point), *args)
+
+    @functools.wraps(fn)
+    def wrapper(p, *args):
+        return cached((p.model, p.d, p.alpha, p.xi, p.beta, p.q), *args)
+    return wrapper
 
 
 def _coefficients(p, xi=None):
@@ -20,6 +36,7 @@ def at_threshold(p):
     return p.xi == "threshold" or p.beta == 0
 
 
+@_per_point
 def rates(p):
     """(nu_s, lam, c_B) of docs/dsmc_heatflux.md: the collision frequency at T_s = 1, the relaxation rate
     of the temperature mode and the coefficient of calA in the calB equation, from the model's own
@@ -48,6 +65,7 @@ def theta_q(p):
     return p.q if p.model == "imm" else 0.5
 
 
+@_per_point
 def shape_weights(p, delta, delta_s):
     """(b, h): ln xi* offset h = -(1+q) delta of the captured population h1 (the normal solution at
     T = e^delta rescaled to T = 1), and b of n dg/dn - g = -(1 - b) X - b Y (from (4.29.1) with
@@ -71,12 +89,14 @@ def shape_weights(p, delta, delta_s):
     return th(xi) / (q1 * xi * dth), -q1 * delta
 
 
+@_per_point
 def theory_values(p):
     """(kappa*_s, mu*_s, e_D*) of the package's formulas at the parameters (IHS: the derived variant)."""
     c = _coefficients(p)
     return float(c["kappa"][0]), float(c["mu"][0]), float(c["eD"][0])
 
 
+@_per_point
 def heat_flux_rate(p):
     """(r, lam) in units of nu_s: r the relaxation rate of the heat flux (IMM: nu*_{2|1} + 3 gamma*, exact, Eq.
     2.18; IHS: nu*_kappa (b5) + 3 gamma*, first Sonine) and lam that of the temperature mode (:func:`rates`).

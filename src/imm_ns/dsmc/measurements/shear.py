@@ -32,7 +32,6 @@ import numpy as np
 from imm_ns.dsmc.driver import Measurement
 from imm_ns.dsmc.estimate import MIN_TAIL, batch_estimate, fit_quadratic
 from imm_ns.dsmc.forecast import seconds_per_collision
-from imm_ns.dsmc.gas import Gas
 from imm_ns.dsmc.params import check_sim_params, collision_frequency, theory
 from imm_ns.dsmc.rng import child_seed
 from imm_ns.errors import CorruptEntry, InputError
@@ -61,6 +60,7 @@ class ShearSeries:
         self.a_star = float(a_star)
         self.nu_s = collision_frequency(params.model, params.d, params.q, 1.0)
         self.a = self.a_star * self.nu_s
+        from imm_ns.dsmc.gas import Gas      # numba: imported where a gas is made, not by a cache lookup
         self.gas = Gas(params, seed, shear=self.a)
         self.Ts, self.Pxy, self.Pxx, self.Pyy = [], [], [], []
 

@@ -19,7 +19,6 @@ import numpy as np
 
 from imm_ns.dsmc.driver import Measurement
 from imm_ns.dsmc.forecast import seconds_per_collision
-from imm_ns.dsmc.gas import Gas
 from imm_ns.dsmc.params import SimParams, check_sim_params, theory
 from imm_ns.dsmc.rng import child_seed
 from imm_ns.dsmc.stop import check_stop
@@ -33,6 +32,7 @@ def transient_run(d, q, alpha, xi_s, T0, particles=10_000, seed=0, t_end=20.0, f
     """(t, T, a2) per sample, the first at t = 0, of one run from a Maxwellian at T0 until t_end
     (units T_s = 1, 1/nu_s)."""
     p = SimParams("imm", d, alpha, xi_s, beta, q, particles=particles, seed=seed)
+    from imm_ns.dsmc.gas import Gas      # numba: imported where a gas is made, not by a cache lookup
     g = Gas(p, seed)
     zeta = theory(p)[1]
     g.s[:, :d] *= math.sqrt(T0)
@@ -86,6 +86,7 @@ class Transient(Measurement):
 
     def warmup(self):
         p = self.params
+        from imm_ns.dsmc.gas import Gas      # numba: imported where a gas is made, not by a cache lookup
         Gas(SimParams("imm", p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0), 0).warmup()
 
     def step(self):
