@@ -176,8 +176,11 @@ def _draw_inset(ax, inset, alpha, columns, scene, i):
         sub.set_title(inset.label, fontsize="x-small")
 
 
+PNG_COMPRESS_LEVEL = 3     # zlib level: the same pixels as the default 6 in about half the encoding time, files ~5 % larger
+
+
 def _write_png(fig, buf):
-    """``fig.savefig(buf, format="png")`` at the style's dpi, byte for byte, in one pass over the artists
+    """``fig.savefig(buf, format="png")`` at the style's dpi, pixel for pixel, in one pass over the artists
     instead of two: savefig runs the constrained layout in a drawing pass of its own (rendering disabled, every
     tick and label still laid out) and then draws again; the Agg canvas's draw runs the layout and draws once.
     About a quarter of the drawing time of ``plot all``; tests/test_png_writer.py checks the pixels against savefig's."""
@@ -185,7 +188,8 @@ def _write_png(fig, buf):
     fig.set_dpi(RC["savefig.dpi"])
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
     canvas.draw()
-    imsave(buf, canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi)
+    imsave(buf, canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi,
+           pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
 
 
 def png_bytes(scene, columns, draw=None):

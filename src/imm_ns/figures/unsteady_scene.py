@@ -283,7 +283,7 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None, wo
     the trajectories (``_x``, ``_a2``, resampled to the grid's length) and the DSMC transients
     (``_x``, ``_a2``, ``_a2_err``, NaN-padded)."""
     from imm_ns.unsteady import solver as unsteady
-    from imm_ns.unsteady.moments import moment_trajectory
+    from imm_ns.unsteady.moments import moment_trajectories
     x = scene.x
     cols = {"xi_ratio": x}
     described = {}
@@ -297,8 +297,10 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None, wo
     n = len(x)
     for tr in scene.trajectories:
         xs = unsteady.steady_point(tr.d, scene.q, scene.alpha, tr.theta)
-        for T0, a0, stem in tr.stems():
-            t, xi, a2 = moment_trajectory(tr.d, scene.q, scene.alpha, xs, T0, a0, t_end=60.0, num=n - 1)
+        stems = tr.stems()
+        solved = moment_trajectories(tr.d, scene.q, scene.alpha, xs, [(T0, a0) for T0, a0, _ in stems], t_end=60.0,
+                                     num=n - 1)
+        for (T0, a0, stem), (t, xi, a2) in zip(stems, solved):
             cols[stem + "_x"], cols[stem + "_a2"] = xi / xs, a2
             described[stem] = {"moment_equations": True, "d": tr.d, "theta": tr.theta, "T0": T0, "a2_0": a0,
                                 "atol": TRAJECTORY_ATOL}
