@@ -1,6 +1,6 @@
-"""draw._write_png draws a figure once (layout and drawing in one pass) where savefig draws twice: the PNG
-must be savefig's, pixel for pixel, at the same size and dpi, for every kind of figure (alpha, unsteady,
-sonine)."""
+"""draw._write_png draws a figure once (layout and drawing in one pass) where savefig draws twice, and lets the
+layout skip the ticks of each spine (they point in): the PNG must be savefig's of the untouched figure, pixel for
+pixel, at the same size and dpi, for every shipped figure (the alpha, unsteady and sonine kinds)."""
 import io
 
 import numpy as np
@@ -9,7 +9,7 @@ from matplotlib import rc_context
 from PIL import Image
 
 from imm_ns.figures import draw
-from imm_ns.figures.kinds import evaluate, load_builtin, renderer
+from imm_ns.figures.kinds import builtin_names, evaluate, load_builtin, renderer
 from imm_ns.figures.records import format_csv, parse_csv
 from imm_ns.figures.style import RC
 
@@ -20,7 +20,7 @@ def _figure(name):
     return renderer(scene)(scene, columns)
 
 
-@pytest.mark.parametrize("name", ["fig2", "fig8", "fig9"])
+@pytest.mark.parametrize("name", builtin_names())
 def test_one_pass_png_is_savefigs(name):
     ref, out = io.BytesIO(), io.BytesIO()
     with rc_context(RC):
