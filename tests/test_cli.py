@@ -256,3 +256,15 @@ def test_table_writes_alpha_as_given_and_no_negative_zero():
               "csv").output
     fields = [f for line in out.splitlines() if not line.startswith("#") for f in line.split(",")]
     assert fields and "-0" not in fields and "-0.0" not in fields, out
+
+
+def test_plot_help_and_readme_count_the_shipped_figures():
+    """plot --help names no figure that is not shipped, and the README's 'all N figures' is the shipped count
+    (both said fig1 ... fig8 / eight after fig9 was added)."""
+    import re
+    text = CliRunner().invoke(main, ["plot", "--help"]).output
+    assert set(re.findall(r"fig\d+", text)) <= set(builtin_names())
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    words = {"six": 6, "seven": 7, "eight": 8, "nine": 9, "ten": 10, "eleven": 11, "twelve": 12}
+    counts = re.findall(r"all (\w+) figures", readme)
+    assert counts and all(words.get(c, c) == len(builtin_names()) for c in counts), counts

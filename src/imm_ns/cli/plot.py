@@ -60,7 +60,7 @@ def _product(job):
               "figures (integer >= 1) [default: all cores].")
 @click.option("--scheduler", default=None, help="Dask scheduler ADDRESS for DSMC sweeps (pip install imm-ns[dask]).")
 def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
-    """Compute figure NAMES (fig1 ... fig8, or all; imm-ns list shows them): write OUT/NAME.csv, then draw
+    """Compute figure NAMES (shipped names such as fig3, or all; imm-ns list shows them): write OUT/NAME.csv, then draw
     OUT/NAME.png from it. DSMC points the figures ask for are read from the shipped results or the cache,
     else run as one sweep (forecast first; Ctrl-C stops it, rerunning resumes)."""
     from imm_ns.dsmc.store import cache_dir
