@@ -1,7 +1,7 @@
 """Corrupt or concurrent DSMC state, for every measurement kind (issue 10, items 6-7; issue 16): a damaged,
 edited or wrong result or checkpoint is never used — it is reported once, moved aside and recomputed — a
 result that is not usable is never stored, and two identical runs at once neither collide nor compute twice.
-One store and one validation serve every kind, so every case runs for a2, eta, heat and transient."""
+One store and one validation serve every kind, so every case runs for a2, eta, heat, transient and zeta_slope."""
 from __future__ import annotations
 
 import json
@@ -14,14 +14,15 @@ import numpy as np
 import pytest
 
 from imm_ns.dsmc import driver
-from imm_ns.dsmc.measurements import A2, Eta, Heat, Transient
+from imm_ns.dsmc.measurements import A2, Eta, Heat, Transient, ZetaSlope
 from imm_ns.dsmc.params import SimParams
 from imm_ns.dsmc.store import MAX_ENTRY_BYTES, Store, _digest, checksum
 from imm_ns.errors import RunFailed
 
 P = SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=21)
 MAKE = {"a2": lambda: A2(P, {"samples": 1100}), "eta": lambda: Eta(P, {"samples": 1100}),
-        "heat": lambda: Heat(P, {"replicas": 16}), "transient": lambda: Transient(P, 0.05, {"replicas": 3}, t_end=2.0)}
+        "heat": lambda: Heat(P, {"replicas": 16}), "transient": lambda: Transient(P, 0.05, {"replicas": 3}, t_end=2.0),
+        "zeta_slope": lambda: ZetaSlope(SimParams("ihs", 2, 0.5, 1.0, particles=1000, seed=21), {"replicas": 14})}
 KINDS = list(MAKE)
 
 
@@ -148,7 +149,7 @@ def test_an_unusable_result_is_never_stored(tmp_path, monkeypatch):
 
 
 # --- checkpoints -----------------------------------------------------------------------------------
-STOP_AT = {"a2": 200, "eta": 200, "heat": 2, "transient": 1}
+STOP_AT = {"a2": 200, "eta": 200, "heat": 2, "transient": 1, "zeta_slope": 12}
 
 
 def _checkpoint(tmp_path, kind):
@@ -189,7 +190,7 @@ def _more_done(ck):
     R = len(arrays["coll"])
     extra = 20 - R
     for k in arrays:
-        if k in ("PA", "PB", "PD", "T", "a2"):
+        if k in ("PA", "PB", "PD", "T", "a2", "S", "R1", "R2"):
             arrays[k] = np.concatenate([arrays[k]] + [arrays[k][:1]] * extra)
         elif k in ("coll", "walls", "Tb"):
             arrays[k] = np.concatenate([arrays[k]] + [arrays[k][:1]] * extra)
@@ -224,7 +225,7 @@ def test_corrupt_checkpoint_restarts_afresh(tmp_path, good, kind, how):
     assert o.entry["values"] == good[kind][1]                  # the same as a run never interrupted
 
 
-@pytest.mark.parametrize("kind", ["heat", "transient"])
+@pytest.mark.parametrize("kind", ["heat", "transient", "zeta_slope"])
 def test_a_checkpoint_with_more_replicas_than_the_rule_is_refused(tmp_path, good, kind):
     """'resumed ... 20 of 16 replicas done' was accepted (review): counts are checked against the rule."""
     ck = _checkpoint(tmp_path, kind)

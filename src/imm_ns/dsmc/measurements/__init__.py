@@ -9,14 +9,17 @@ eta         eta*_s by uniform shear flow, a* -> 0 (Fig. 3)       :mod:`.shear` (
 heat        kappa*_s, mu*_s, e_D* by relaxation (Figs. 4-6)      :mod:`.heat` (:mod:`.heat_states`,
                                                                  :mod:`.heat_theory`)
 transient   T(t), a2(t) from T(0) != T_s (Fig. 7)                :mod:`.transient`
+zeta_slope  d ln zeta*/d ln xi* of IHS (the heat-flux estimator's  :mod:`.zeta_slope`
+            Sonine input, measured: issue 19)
 ==========  ===================================================  =====================================
 """
 from imm_ns.dsmc.measurements.a2 import A2
 from imm_ns.dsmc.measurements.heat import Heat
 from imm_ns.dsmc.measurements.shear import Eta
 from imm_ns.dsmc.measurements.transient import Transient
+from imm_ns.dsmc.measurements.zeta_slope import ZetaSlope
 
-KINDS = {m.kind: m for m in (A2, Eta, Heat, Transient)}
+KINDS = {m.kind: m for m in (A2, Eta, Heat, Transient, ZetaSlope)}
 
 # the quantities `imm-ns simulate --quantity` measures, and the kind that measures each
 SIMULATE = {"a2": "a2", "eta": "eta", "kappa": "heat", "mu": "heat", "eD": "heat"}

@@ -65,7 +65,7 @@ def response_integrals(t, P, P_err, lam, s_head, s_fit, p0=None):
     return float(head_w + tail_w), float(head + a / r), float(r), float(a)
 
 
-def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5, start=None, PD=None):
+def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5, start=None, PD=None, inputs=None):
     """(kappa*, mu*, details) from the replica arrays PA, PB (R, len(t)), t in units 1/nu_s:
     -kappa = K_A, -mu = K_B0 + c_B (K_A - K_A0) / lam (docs/dsmc_heatflux.md), reduced by
     kappa_0 = d (d+2)^2 / (4 (d-1) nu_s) (m = n = T = 1).
@@ -73,8 +73,10 @@ def coefficients_from(t, PA, PB, p, s_head=0.5, s_fit=2.5, start=None, PD=None):
     A: trapezoid on [0, s_head], then the exponential a e^{-r (s - s_head)} fitted on [s_head, s_fit].
     B: only the plain integral is needed: trapezoid on [0, s_fit], then a tail with the rate of A (the
     slowest odd mode dominates both late) and the amplitude fitted on [s_head, s_fit] (a free rate for
-    P_B, which can be small and noisy, made the leave-one-out fits unstable)."""
-    nu, lam, cb = rates(p)
+    P_B, which can be small and noisy, made the leave-one-out fits unstable).
+    ``inputs``: (nu_s, lam, c_B) instead of :func:`~.heat_theory.rates` (to study their effect:
+    :mod:`imm_ns.studies.lambda_dsmc`)."""
+    nu, lam, cb = rates(p) if inputs is None else inputs
     R = len(PA)
     s = t / nu
     det = {}

@@ -1,0 +1,127 @@
+r"""The Sonine part of the heat-flux estimator's theory inputs, measured by DSMC (issue 19 item 2).
+
+For IHS the estimator (:mod:`imm_ns.dsmc.measurements.heat_theory`) takes from the first Sonine theory
+the a2-dependent parts of lam (the temperature mode's relaxation rate) and c_B:
+
+.. math::
+    \lambda = \nu(\xi^* + q\zeta^*) - (1+q)\,\nu\zeta^*\,s, \qquad
+    c_B = \nu\zeta^* - \nu\zeta^* s - \nu\zeta^{*\prime}(a_2)\,\frac{\theta}{1+q}\,\partial_\theta a_2, \qquad
+    s = \frac{d\ln\zeta^*}{d\ln\xi^*}
+
+(q = 1/2; the first Sonine theory gives s = xi* Delta d ln zeta*/d a2, Eqs. (b6), (b8)). The kind
+``zeta_slope`` (:mod:`imm_ns.dsmc.measurements.zeta_slope`) measures s on the heat-flux replicas' own
+captured populations, without the Sonine expansion. With the measured s in place of the theory's, the
+estimator is rerun on the stored mean relaxation functions of each shipped heat-flux result: the change
+of kappa* (and, at the threshold, where theta = 0 and c_B's Sonine part is -nu zeta* s alone, of mu*) is
+the error the Sonine inputs make, in units of the result's error bar.
+
+``python -m imm_ns.studies.lambda_dsmc [--cache DIR] [--workers N] [--replicas R] [--run]`` prints the
+table of docs/sonine.md ("Theory inputs of the estimator"); without ``--run`` only stored slopes are used.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+REPLICAS = 128
+
+
+def shifts(entry, p, slope):
+    """(d kappa*, d mu*) of the stored heat-flux result ``entry`` at ``p`` if its estimator used the
+    measured d ln zeta*/d ln xi* = ``slope`` instead of the theory's (mu*: NaN away from the threshold,
+    where c_B has a theta-derivative part not measured here)."""
+    from imm_ns.dsmc.measurements.heat import coefficients_from
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients, at_threshold, rates, theta_q
+    from imm_ns.dsmc.measurements.zeta_slope import slope_theory
+    nu, lam, cb = rates(p)
+    zeta = float(_coefficients(p)["zeta"][0])
+    ds = slope - slope_theory(p)
+    d_lam = -(1 + theta_q(p)) * nu * zeta * ds
+    d_cb = -nu * zeta * ds if at_threshold(p) else 0.0
+    t = np.asarray(entry["t"], float)
+    PA, PB = (np.repeat(np.asarray(entry[k], float)[None, :], 2, 0) for k in ("P_A", "P_B"))
+    k0, m0, _ = coefficients_from(t, PA, PB, p)
+    k1, m1, _ = coefficients_from(t, PA, PB, p, inputs=(nu, lam + d_lam, cb + d_cb))
+    return k1 - k0, (m1 - m0) if at_threshold(p) else math.nan
+
+
+def _physical(m):
+    p = m.params
+    return (p.model, p.d, p.alpha, p.xi, p.beta, p.q)
+
+
+def heat_points(points=None):
+    """The IHS heat-flux measurements of fig9 (all, or those at ``points``: (condition, d, alpha))."""
+    from imm_ns.dsmc.measurements import Heat
+    from imm_ns.figures.kinds import load_builtin
+    from imm_ns.figures.simulated import points as scene_points
+    out = []
+    for m in scene_points(load_builtin("fig9")):
+        p = m.params
+        if isinstance(m, Heat) and p.model == "ihs":
+            cond = "threshold" if p.xi == "threshold" else f"xi*_s = {p.xi:g}"
+            if (points is None or (cond, p.d, p.alpha) in points) and not any(m.key() == o.key() for _, o in out):
+                out.append((cond, m))
+    return out
+
+
+def slope_points(heats, replicas=REPLICAS):
+    """One ZetaSlope per physical point of ``heats``, with the seed and N of the first heat point there (its
+    replicas' own populations); returns (measurements, index of each heat point's measurement)."""
+    from imm_ns.dsmc.measurements.zeta_slope import ZetaSlope
+    first, which = {}, []
+    for _, m in heats:
+        first.setdefault(_physical(m), len(first))
+        which.append(first[_physical(m)])
+    ms = [None] * len(first)
+    for (_, m), k in zip(heats, which):
+        if ms[k] is None:
+            ms[k] = ZetaSlope(m.params, {"replicas": replicas})
+    return ms, which
+
+
+def table(cache=None, workers=None, replicas=REPLICAS, run=False, points=None, report=None):
+    """Markdown rows: condition, d, alpha, measured and theory slope, d lam / lam, and the shifts of kappa*
+    (with the part of it the slope's own error bar makes) and mu* in units of the stored result's error bars."""
+    from imm_ns.dsmc.sweep import run_points
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients, rates, theta_q
+    heats = heat_points(points)
+    slopes, which = slope_points(heats, replicas)
+    got = run_points([m for _, m in heats], cache, only_cached=True)
+    done = run_points(slopes, cache, workers=workers, only_cached=not run, report=report)
+    meas = [done[k] for k in which]
+    rows = ["| condition | d | α | replicas (κ*) | d ln ζ*/d ln ξ* (DSMC) | first Sonine | Δλ/λ | Δκ*/σ(κ*) | Δμ*/σ(μ*) |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for (cond, m), h, z in zip(heats, got, meas):
+        p = m.params
+        if h is None or z is None:
+            rows.append(f"| {cond} | {p.d} | {p.alpha:g} | {m.rule['replicas']} | not run | | | | |")
+            continue
+        v = z.entry["values"]["zeta_slope"]
+        dk, dm = shifts(h.entry, p, v["value"])
+        dk_e = abs(shifts(h.entry, p, v["value"] + v["error"])[0] - shifts(h.entry, p, v["value"] - v["error"])[0]) / 2
+        nu, lam, _ = rates(p)
+        zeta = float(_coefficients(p)["zeta"][0])
+        dl = -(1 + theta_q(p)) * nu * zeta * (v["value"] - v["theory"]) / lam
+        he = h.entry["values"]
+        mu = f"{dm / he['mu']['error']:+.2f}" if math.isfinite(dm) else "—"
+        rows.append(f"| {cond} | {p.d} | {p.alpha:g} | {m.rule['replicas']} | {v['value']:.4f} ± {v['error']:.4f} | {v['theory']:.4f} | "
+                    f"{dl:+.2e} | {dk / he['kappa']['error']:+.2f} ± {dk_e / he['kappa']['error']:.2f} | {mu} |")
+    return "\n".join(rows)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m imm_ns.studies.lambda_dsmc", description=__doc__.split("\n")[0])
+    ap.add_argument("--cache", default=None)
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--replicas", type=int, default=REPLICAS)
+    ap.add_argument("--run", action="store_true", help="run the slopes not stored yet (a resumable DSMC sweep)")
+    a = ap.parse_args(argv)
+    print(table(a.cache, a.workers, a.replicas, a.run, report=lambda line: print(line, file=sys.stderr)))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,77 @@
+"""The measured Sonine input of the heat-flux estimator (issue 19 item 2): d ln zeta*/d ln xi* of IHS by
+DSMC (kind zeta_slope) and the change it makes to kappa*, mu* (studies.lambda_dsmc)."""
+import math
+
+import numpy as np
+import pytest
+
+from imm_ns.dsmc.driver import measure
+from imm_ns.dsmc.measurements.heat import Heat, coefficients_from
+from imm_ns.dsmc.measurements.heat_theory import rates
+from imm_ns.dsmc.measurements.zeta_slope import ZetaSlope, pair_cube_means, slope_theory
+from imm_ns.dsmc.params import SimParams
+from imm_ns.errors import InputError
+
+
+def test_elastic_slope_is_zero():
+    """alpha = 1: the normal solution is the Maxwellian at every xi*, so the slope is 0 exactly; the DSMC's
+    is 0 within 4 of its error bars (and the error bar is not absurdly large)."""
+    r = measure(ZetaSlope(SimParams("ihs", 2, 1.0, 1.0, 0.5, 0.5, particles=20000, seed=3), {"replicas": 16}))
+    v = r["values"]["zeta_slope"]
+    assert v["theory"] == 0.0
+    assert abs(v["value"]) < 4 * v["error"] and v["error"] < 0.02, v
+
+
+def test_pair_estimator_of_the_maxwellian_cube_mean():
+    """<|v1 - v2|^3> of a Maxwellian at T = 1 (m = 1): |v1 - v2| is Maxwell-distributed with temperature 2, so
+    <g^3> = 2^(3/2) <c^3>, <c^3> = 16/sqrt(2 pi) (d = 3) and 3 sqrt(pi/2) (d = 2)."""
+    rng = np.random.default_rng(5)
+    for d, c3 in ((2, 3 * math.sqrt(math.pi / 2)), (3, 16 / math.sqrt(2 * math.pi))):
+        v = rng.standard_normal((200_000, d))
+        m = pair_cube_means([v], rng, pairings=4)[0]
+        assert m == pytest.approx(2 ** 1.5 * c3, rel=0.01)
+
+
+def test_theory_slope_is_the_estimators():
+    """slope_theory is the Sonine part heat_theory.rates puts into lam: lam - nu (xi* + q zeta*) =
+    -(1+q) nu zeta* slope."""
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients
+    from imm_ns.dsmc.params import theory
+    for p in (SimParams("ihs", 2, 0.2, "threshold", 0.0, 0.5), SimParams("ihs", 3, 0.5, 1.0, 0.5, 0.5)):
+        nu, lam, _ = rates(p)
+        zeta = float(_coefficients(p)["zeta"][0])
+        assert lam - nu * (theory(p)[0] + 0.5 * zeta) == pytest.approx(-1.5 * nu * zeta * slope_theory(p), rel=1e-6)
+
+
+def test_imm_is_refused():
+    with pytest.raises(InputError, match="IHS only"):
+        ZetaSlope(SimParams("imm", 2, 0.5, 1.0))
+
+
+def test_shift_of_kappa_follows_the_weighted_integral():
+    """studies.lambda_dsmc.shifts reruns the estimator with lam moved: for small moves the change of kappa*
+    is -(dK_A/dlam) dlam / kappa_0, dK_A/dlam = int s e^{lam s} P_A ds (trapezoid + the fitted tail)."""
+    from imm_ns.studies.lambda_dsmc import shifts
+    p = SimParams("ihs", 2, 0.2, "threshold", 0.0, 0.5, particles=100_000, seed=92)
+    nu, lam, cb = rates(p)
+    t = 0.05 * np.arange(51)
+    s = t / nu
+    r1, r2 = lam + 1.5 * nu, lam + 5 * nu
+    PA = -1.3 * np.exp(-r1 * s) - 0.2 * np.exp(-r2 * s)                 # a smooth two-mode relaxation
+    PB = 0.1 * np.exp(-r1 * s)
+    entry = {"t": list(t), "P_A": list(PA), "P_B": list(PB)}
+    dslope = 1e-3
+    dk, dm = shifts(entry, p, slope_theory(p) + dslope)
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients
+    zeta = float(_coefficients(p)["zeta"][0])
+    dlam = -1.5 * nu * zeta * dslope
+    P2 = np.repeat(PA[None, :], 2, 0)
+    kp = coefficients_from(t, P2, np.repeat(PB[None, :], 2, 0), p, inputs=(nu, lam + dlam, cb))[0]
+    km = coefficients_from(t, P2, np.repeat(PB[None, :], 2, 0), p, inputs=(nu, lam - dlam, cb))[0]
+    assert dk == pytest.approx((kp - km) / 2, rel=0.05)
+    # dK_A/dlam = int s e^{lam s} P_A ds = -1.3 / (r1 - lam)^2 - 0.2 / (r2 - lam)^2, kappa* = -K_A / kappa_0
+    d = p.d
+    kappa0 = d * (d + 2) ** 2 / (4 * (d - 1) * nu)
+    approx = (1.3 / (r1 - lam) ** 2 + 0.2 / (r2 - lam) ** 2) * dlam / kappa0
+    assert dk == pytest.approx(approx, rel=0.1)
+    assert math.isfinite(dm)
