@@ -44,15 +44,20 @@ def shear_state(n, d):
 
 
 SCALARS = ("t", "F", "gmax", "p_acc", "collisions", "attempts", "exceed")
+TALLY_REBASE = 1e-3     # tally: the clocks rebased (and the sums recomputed) once F falls below
 
 
 class Gas:
     """N particles, the bath of ``bath_of`` (default ``p``: the steady state of ``p`` at T_s = 1), and the
     streams seeded ``seed``. ``shear``: a shear rate a (uniform shear flow), else None. ``crn``: draw the
     same random numbers on every attempt, accepted or not (runs differenced with common random numbers).
-    ``v``: initial velocities (copied; default: a Maxwellian at T = 1 from PCG64(seed), mean removed)."""
+    ``v``: initial velocities (copied; default: a Maxwellian at T = 1 from PCG64(seed), mean removed).
+    ``tally``: keep the running moment sums of the kernel's ``sums`` option (drag required, no shear;
+    ignored without drag), so that :meth:`flux` costs O(1): the same measurement as without, the mean of
+    the stored velocities removed from every particle (lazily, through an offset) and the conditional
+    moments at t (kernel.tally_measure)."""
 
-    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None):
+    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None, tally=False):
         self.p = p
         self.d = d = p.d
         self.gamma, self.xi2 = thermostat(p if bath_of is None else bath_of)
@@ -75,6 +80,10 @@ class Gas:
         self.gmax = 5.0 * math.sqrt(2.0 if fresh else 2.0 * max(1.0, float(np.mean(v * v))))
         self.p_acc = 0.3
         self.collisions = self.attempts = self.exceed = 0
+        self.sums = None
+        if tally and self.gamma > 0 and self.shear is None:
+            self.sums = np.zeros(kernel.tally_size(d))
+            kernel.tally_rebase(self.s, self.dims, 1.0, self.sums)
 
     @property
     def thermo(self):
@@ -102,7 +111,12 @@ class Gas:
         and g_max raised past the largest |g| seen if it was exceeded)."""
         p = self.p
         ihs = p.model == "ihs"
-        if self.crn:
+        if self.sums is not None:
+            if self.F < TALLY_REBASE:
+                self.rebase()
+            out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
+                                     self.xi2, ihs, self.gmax, None, True if self.crn else None, self.sums)
+        elif self.crn:
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
                                      self.xi2, ihs, self.gmax, None, True)
         elif self.shear is not None:
@@ -156,7 +170,10 @@ class Gas:
         return out
 
     def flux(self):
-        """(T, <v^4>, heat flux <|v|^2 v_x / 2>) at the current time."""
+        """(T, <v^4>, heat flux <|v|^2 v_x / 2>) at the current time (the mean of the stored velocities
+        removed first). With ``tally``: in O(1) from the running sums (the clocks are not rebased)."""
+        if self.sums is not None:
+            return kernel.tally_measure(self.sums, self.dims, self.n, self.F, self.gamma, self.xi2)
         out = kernel.conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
         self.F = 1.0
         return out
@@ -164,9 +181,22 @@ class Gas:
     def velocities(self):
         """A copy of the velocities of all particles at the current time (every particle moved there with
         the exact OU transition, noise from the first stream; the mean removed)."""
+        if self.sums is not None:
+            self.rebase()                                             # the offset applied, F = 1
         kernel.sync_state(self.s, self.dims, self.t, self.F, self.gamma, self.xi2, self.st)
         self.F = 1.0
+        if self.sums is not None:
+            kernel.tally_rebase(self.s, self.dims, 1.0, self.sums)
         return self.s[:, : self.d].copy()
+
+    def rebase(self):
+        """Move the clocks' reference to now (G_p *= F, F = 1); with ``tally`` the offset is applied to the
+        state and the sums recomputed from scratch (one pass over N)."""
+        if self.sums is not None:
+            kernel.tally_rebase(self.s, self.dims, self.F, self.sums)
+        elif self.gamma > 0:
+            kernel.rebase_clocks(self.s, self.F)
+        self.F = 1.0
 
     def warmup(self):
         """Compile (or load from numba's cache) the kernels this gas calls, on a 4-particle copy."""
@@ -175,6 +205,9 @@ class Gas:
         g.s = self.s[:4].copy()
         g.st = self.st.copy()
         g.n = 4
+        if self.sums is not None:
+            g.sums = self.sums.copy()
+            kernel.tally_rebase(g.s, g.dims, 1.0, g.sums)
         g.rng = np.random.Generator(np.random.PCG64(0))
         g.chunk(1.0, 1)
         kernel.exponentials(g.st, 1)
@@ -188,9 +221,12 @@ class Gas:
 
     # --- checkpoint --------------------------------------------------------------------------
     def arrays(self, prefix=""):
-        return {prefix + "s": np.ascontiguousarray(self.s), prefix + "st": np.asarray(self.st, dtype=np.uint64),
-                prefix + "gas": np.array([float(getattr(self, k)) for k in SCALARS]),
-                prefix + "rng": np.array(json.dumps(self.rng.bit_generator.state))}
+        out = {prefix + "s": np.ascontiguousarray(self.s), prefix + "st": np.asarray(self.st, dtype=np.uint64),
+               prefix + "gas": np.array([float(getattr(self, k)) for k in SCALARS]),
+               prefix + "rng": np.array(json.dumps(self.rng.bit_generator.state))}
+        if self.sums is not None:
+            out[prefix + "sums"] = self.sums.copy()
+        return out
 
     def restore(self, arrays, prefix=""):
         """Load the state saved by :meth:`arrays`, checking shapes, types and ranges (CorruptEntry)."""
@@ -214,3 +250,8 @@ class Gas:
         self.t, self.F, self.gmax, self.p_acc = float(t), float(F), float(gmax), float(p_acc)
         self.collisions, self.attempts, self.exceed = int(coll), int(att), int(exc)
         self.rng = rng
+        if self.sums is not None:                                     # the running sums as saved (exact resume)
+            sums = arrays.get(prefix + "sums")
+            if sums is None or sums.shape != self.sums.shape or sums.dtype != np.float64 or not np.all(np.isfinite(sums)):
+                raise CorruptEntry("running moment sums missing or malformed")
+            self.sums[...] = sums

@@ -414,157 +414,198 @@ def rebase_clocks(s, F):
 
 
 def tally_size(d):
-    """Number of running sums of the ``sums`` option at dimension d: G^2, G^4, G v_c, G^3 v_c (d each),
-    G^2 v_c v_k (c <= k), G^4 |v|^2, G^3 |v|^2 v_c (d), G^4 |v|^4."""
-    return 4 + 3 * d + d * (d + 1) // 2
+    """Length of the ``sums`` array of the ``sums`` option at dimension d: the running sums
+    (``_tally_add``: 9 + 6d + d(d+1)/2 of them) followed by the offset O (d entries): the particle's
+    velocity is s[p, :d] - O (the lazily applied shifts of ``tally_measure``)."""
+    return 9 + 7 * d + d * (d + 1) // 2
 
 
 @njit(cache=True, inline="always")
-def _tally_add(acc, s, p, d, g1, g2, g3, g4):
-    """Add particle p's terms to the running sums ``acc`` with the powers g1..g4 of its clock (times +-1)."""
+def _tally_count_jit(d):
+    """The number of running sums (``tally_size`` without the offset)."""
+    return 9 + 6 * d + d * (d + 1) // 2
+
+
+# Layout of the running sums (v = s[p, :d] - O, G = s[p, d]; e = F G at time t):
+#   [0, d)           S0v_c   = sum v_c                (the v6 centre: the mean of the stored velocities)
+#   d, d+1           S1, S1x = sum G, sum G v_x
+#   d+2, [d+3, 2d+3), 2d+3    S2, S2v_c, S2w = sum G^2 (1, v_c, |v|^2)
+#   4 + 2d, [2d+5, 3d+5), [3d+5, 4d+5), 4d+5, 4d+6   S3, S3v_c, S3xv_c, S3w, S3wx = sum G^3 (1, v_c, v_x v_c, |v|^2, |v|^2 v_x)
+#   4d+7, [4d+8, 5d+8), [5d+8, 5d+8+T), [5d+8+T, 6d+8+T), 6d+8+T   S4, S4v_c, S4vv_ab (a <= b), S4wv_c, S4ww
+#       = sum G^4 (1, v_c, v_a v_b, |v|^2 v_c, |v|^4),  T = d(d+1)/2
+# Closed under v -> v - delta (every lower monomial of each weight is kept), as ``tally_measure`` needs.
+
+
+@njit(cache=True, inline="always")
+def _tally_add(acc, s, p, d, G, sign, off):
+    """Add (sign 1) or take out (sign -1) the terms of particle p (velocity s[p, :d] - off, clock G)."""
+    g2 = G * G
+    g1 = sign * G
+    g3 = sign * g2 * G
+    g4 = sign * g2 * g2
+    g2 = sign * g2
     ww = 0.0
     for c in range(d):
-        ww += s[p, c] * s[p, c]
-    acc[0] += g2
-    acc[1] += g4
-    o = 2 + 2 * d
+        x = s[p, c] - off[c]
+        ww += x * x
+    vx = s[p, 0] - off[0]
+    T = d * (d + 1) // 2
+    acc[d] += g1
+    acc[d + 1] += g1 * vx
+    acc[d + 2] += g2
+    acc[2 * d + 3] += g2 * ww
+    acc[2 * d + 4] += g3
+    acc[4 * d + 5] += g3 * ww
+    acc[4 * d + 6] += g3 * ww * vx
+    acc[4 * d + 7] += g4
+    acc[6 * d + 8 + T] += g4 * ww * ww
+    h3 = g3 * vx
+    h4 = g4 * ww
+    o = 5 * d + 8
     for c in range(d):
-        vc = s[p, c]
-        acc[2 + c] += g1 * vc
-        acc[2 + d + c] += g3 * vc
-        h = g2 * vc
+        x = s[p, c] - off[c]
+        acc[c] += sign * x
+        acc[d + 3 + c] += g2 * x
+        acc[2 * d + 5 + c] += g3 * x
+        acc[3 * d + 5 + c] += h3 * x
+        acc[4 * d + 8 + c] += g4 * x
+        acc[5 * d + 8 + T + c] += h4 * x
+        gx = g4 * x
         for k in range(c, d):
-            acc[o] += h * s[p, k]
+            acc[o] += gx * (s[p, k] - off[k])
             o += 1
-    acc[o] += g4 * ww
-    h = g3 * ww
-    for c in range(d):
-        acc[o + 1 + c] += h * s[p, c]
-    acc[o + 1 + d] += g4 * ww * ww
 
 
 @njit(cache=True, inline="always")
-def _tally(acc, s, p, d, sign):
-    """Particle p's terms at its own clock G = s[p, d], times ``sign`` (-1: remove, +1: add)."""
-    G = s[p, d]
-    G2 = G * G
-    _tally_add(acc, s, p, d, sign * G, sign * G2, sign * G2 * G, sign * G2 * G2)
+def _tally_put(acc, s, i, j, d, G, off):
+    """Particles i and j (actual velocities in s) stored back with the offset, their terms (clock G) in."""
+    for c in range(d):
+        s[i, c] += off[c]
+        s[j, c] += off[c]
+    _tally_add(acc, s, i, d, G, 1.0, off)
+    _tally_add(acc, s, j, d, G, 1.0, off)
 
 
 @njit(cache=True, inline="always")
-def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g):
-    """Replace in the running sums the terms of particles i and j at their old velocities ``oi``, ``oj``
-    and clocks Gi, Gj by those at their new velocities (rows i, j of ``s``) and common clock g = 1/F:
-    one update of each sum per attempt."""
-    g2 = g * g
-    g3 = g2 * g
-    g4 = g2 * g2
-    a2 = Gi * Gi
-    a3 = a2 * Gi
-    a4 = a2 * a2
-    b2 = Gj * Gj
-    b3 = b2 * Gj
-    b4 = b2 * b2
-    wi = 0.0
-    wj = 0.0
-    ui = 0.0
-    uj = 0.0
-    for c in range(d):
-        wi += s[i, c] * s[i, c]
-        wj += s[j, c] * s[j, c]
-        ui += oi[c] * oi[c]
-        uj += oj[c] * oj[c]
-    acc[0] += 2.0 * g2 - a2 - b2
-    acc[1] += 2.0 * g4 - a4 - b4
-    o = 2 + 2 * d
-    for c in range(d):
-        xi = s[i, c]
-        xj = s[j, c]
-        acc[2 + c] += g * (xi + xj) - Gi * oi[c] - Gj * oj[c]
-        acc[2 + d + c] += g3 * (xi + xj) - a3 * oi[c] - b3 * oj[c]
-        for k in range(c, d):
-            acc[o] += g2 * (xi * s[i, k] + xj * s[j, k]) - a2 * oi[c] * oi[k] - b2 * oj[c] * oj[k]
-            o += 1
-    acc[o] += g4 * (wi + wj) - a4 * ui - b4 * uj
-    for c in range(d):
-        acc[o + 1 + c] += g3 * (wi * s[i, c] + wj * s[j, c]) - a3 * ui * oi[c] - b3 * uj * oj[c]
-    acc[o + 1 + d] += g4 * (wi * wi + wj * wj) - a4 * ui * ui - b4 * uj * uj
-
-
-@njit(cache=True, inline="always")
-def _tally_all(s, d, acc):
-    for c in range(acc.shape[0]):
+def _tally_all(s, d, acc, off):
+    """The running sums from scratch (one pass over the particles; the offset entries untouched)."""
+    for c in range(_tally_count_jit(d)):
         acc[c] = 0.0
     for p in range(s.shape[0]):
-        _tally(acc, s, p, d, 1.0)
+        _tally_add(acc, s, p, d, s[p, d], 1.0, off)
 
 
 @njit(cache=True)
 def tally_rebase(s, dims, F, sums):
-    """Rebase the drag clocks (G_p *= F; the caller continues with F = 1) and recompute the running sums
-    ``sums`` of the ``sums`` option from scratch (one pass over N: no rounding carried over)."""
+    """Apply the offset to the state (s[p, :d] -= O, O = 0), rebase the drag clocks (G_p *= F; the caller
+    continues with F = 1) and recompute the running sums from scratch (one pass over N: no rounding
+    carried over). Afterwards s holds the actual stored velocities, as without ``sums``."""
     d = len(dims)
-    if F != 1.0:
-        _rebase(s, F, d)
-    _tally_all(s, d, sums)
+    K = _tally_count_jit(d)
+    n = s.shape[0]
+    for p in range(n):
+        for c in range(d):
+            s[p, c] -= sums[K + c]
+        if F != 1.0:
+            s[p, d] *= F
+    for c in range(d):
+        sums[K + c] = 0.0
+    _tally_all(s, d, sums, sums[K:])
 
 
 @njit(cache=True)
-def tally_moments(sums, dims, n, F, gamma, xi2):
-    """(T, <|V|^4>, <|V|^2 V_x / 2>) at time t (F = exp(-gamma (t - t_ref))) from the running sums of the
-    ``sums`` option: the conditional expectations of ``conditional_flux`` about the mean velocity
-    U = sum_p e_p v_p / n at t (y_p = e_p v_p - U; E|y + sd Z|^2 (y_x + sd Z_x) = y_x (|y|^2 + (d+2) var),
-    E|y + sd Z|^4 = |y|^4 + 2 (d+2) var |y|^2 + d (d+2) var^2, summed in closed form). O(1): no pass
-    over the particles, nothing moved."""
+def tally_measure(sums, dims, n, F, gamma, xi2):
+    """The measurement of ``conditional_flux`` (heat-flux version 6) in O(1) from the running sums: the
+    mean delta of the stored velocities is removed from every particle (lazily: O += delta, the sums
+    shifted in closed form), then (T, <v^4>, <|v|^2 v_x / 2>) are the conditional expectations at time t
+    (e_p = F G_p, var_p = xi2 / (2 gamma) (1 - e_p^2)) of the shifted stored velocities w_p = v_p - delta:
+    T = sum (e^2 |w|^2 + d var) / (n d), <v^4> = sum (e^4 |w|^4 + 2 (d+2) e^2 |w|^2 var + d (d+2) var^2) / n,
+    q_x = sum e w_x (e^2 |w|^2 + (d+2) var) / (2 n). The clocks are not rebased (the product F G is what
+    ``conditional_flux`` leaves, up to rounding). Drag required."""
     d = len(dims)
+    T = d * (d + 1) // 2
+    K = _tally_count_jit(d)
     c = xi2 / (2.0 * gamma)
+    a = sums
+    dl = carray(_stack(dims, 1, np.float64), d)
+    d2 = 0.0
+    for k in range(d):
+        dl[k] = a[k] / n
+        d2 += dl[k] * dl[k]
+    dx = dl[0]
+    S1, S1x = a[d], a[d + 1]
+    S2, S2w = a[d + 2], a[2 * d + 3]
+    S3, S3w, S3wx = a[2 * d + 4], a[4 * d + 5], a[4 * d + 6]
+    S4, S4ww = a[4 * d + 7], a[6 * d + 8 + T]
+    dS2v = 0.0
+    dS3v = 0.0
+    dS3xv = 0.0
+    dS4v = 0.0
+    dS4wv = 0.0
+    S4w = 0.0
+    dS4vvd = 0.0
+    o = 5 * d + 8
+    for k in range(d):
+        dS2v += dl[k] * a[d + 3 + k]
+        dS3v += dl[k] * a[2 * d + 5 + k]
+        dS3xv += dl[k] * a[3 * d + 5 + k]
+        dS4v += dl[k] * a[4 * d + 8 + k]
+        dS4wv += dl[k] * a[5 * d + 8 + T + k]
+        for m in range(k, d):
+            q = a[o]
+            o += 1
+            if m == k:
+                S4w += q
+                dS4vvd += dl[k] * dl[k] * q
+            else:
+                dS4vvd += 2.0 * dl[k] * dl[m] * q
+    S3vx = a[2 * d + 5]
+    # shifted sums (w = v - delta)
+    A1x = S1x - dx * S1
+    A2w = S2w - 2.0 * dS2v + d2 * S2
+    A3x = S3vx - dx * S3
+    A3w = S3w - 2.0 * dS3v + d2 * S3
+    A3wx = S3wx - 2.0 * dS3xv + d2 * S3vx - dx * S3w + 2.0 * dx * dS3v - dx * d2 * S3
+    A4w = S4w - 2.0 * dS4v + d2 * S4
+    A4ww = S4ww - 4.0 * dS4wv + 4.0 * dS4vvd + 2.0 * d2 * S4w - 4.0 * d2 * dS4v + d2 * d2 * S4
     F2 = F * F
     F3 = F2 * F
     F4 = F2 * F2
-    Se2 = F2 * sums[0]                       # sum e^2
-    Se4 = F4 * sums[1]                       # sum e^4
-    oq = 2 + 2 * d
-    oc = oq + d * (d + 1) // 2
-    u = carray(_stack(dims, 1, np.float64), d)      # U
-    uM3 = 0.0                                       # U . sum e^2 m
-    uH = 0.0                                        # U . sum |m|^2 m
-    u2 = 0.0
+    s2 = F2 * A2w + d * c * (n - F2 * S2)
+    s4 = F4 * A4ww + 2.0 * (d + 2) * c * (F2 * A2w - F4 * A4w) + d * (d + 2) * c * c * (n - 2.0 * F2 * S2 + F4 * S4)
+    qq = 0.5 * (F3 * A3wx + (d + 2) * c * (F * A1x - F3 * A3x))
+    # the state shifted: v -> v - delta for every particle (new sums from the old ones)
+    nv = carray(_stack(dims, 12, np.float64), 12 * d)      # S4vv new values (T <= 12 d)
+    o = 5 * d + 8
     for k in range(d):
-        u[k] = F * sums[2 + k] / n
-        u2 += u[k] * u[k]
-        uM3 += u[k] * F3 * sums[2 + d + k]
-        uH += u[k] * F3 * sums[oc + 1 + k]
-    W = 0.0                                         # sum |m|^2
-    uQx = 0.0                                       # U . sum m_x m
-    uQu = 0.0                                       # U Q U
-    o = oq
-    for a in range(d):
-        for b in range(a, d):
-            qab = F2 * sums[o]
+        for m in range(k, d):
+            nv[o - 5 * d - 8] = a[o] - dl[k] * a[4 * d + 8 + m] - dl[m] * a[4 * d + 8 + k] + dl[k] * dl[m] * S4
             o += 1
-            if a == b:
-                W += qab
-                uQu += u[a] * u[a] * qab
-            else:
-                uQu += 2.0 * u[a] * u[b] * qab
-            if a == 0:
-                uQx += u[b] * qab
-    R4 = F4 * sums[oc]                              # sum e^2 |m|^2
-    Hx = F3 * sums[oc + 1]                          # sum |m|^2 m_x
-    Y = F4 * sums[oc + 1 + d]                       # sum |m|^4
-    M1x = F * sums[2]
-    M3x = F3 * sums[2 + d]
-    sv = c * (n - Se2)                              # sum var
-    svv = c * c * (n - 2.0 * Se2 + Se4)             # sum var^2
-    y2 = W - n * u2                                 # sum |y|^2
-    T = (y2 + d * sv) / (n * d)
-    yx_y2 = Hx - 2.0 * uQx - u[0] * W + 2.0 * n * u[0] * u2
-    yx_v = c * (M1x - M3x) - u[0] * sv
-    qx = 0.5 * (yx_y2 + (d + 2) * yx_v) / n
-    y4 = Y + 4.0 * uQu - 4.0 * uH + 2.0 * u2 * W - 3.0 * n * u2 * u2
-    v_y2 = c * (W - R4) - 2.0 * c * (n * u2 - uM3) + u2 * sv     # sum var |y|^2 (U . sum m = n u2)
-    m4 = (y4 + 2.0 * (d + 2) * v_y2 + d * (d + 2) * svv) / n
-    return T, m4, qx
+    for k in range(d):                                    # S4wv_k: sum G^4 |w|^2 w_k
+        s4vv_k = 0.0                                      # sum_a delta_a S4vv_{a k}
+        for m in range(d):
+            lo = min(k, m)
+            hi = max(k, m)
+            idx = 5 * d + 8 + lo * d - lo * (lo - 1) // 2 + (hi - lo)
+            s4vv_k += dl[m] * a[idx]
+        S4vk = a[4 * d + 8 + k]
+        a[5 * d + 8 + T + k] += -2.0 * s4vv_k + d2 * S4vk - dl[k] * S4w + 2.0 * dl[k] * dS4v - dl[k] * d2 * S4
+    for k in range(d):
+        a[3 * d + 5 + k] += -dx * a[2 * d + 5 + k] - dl[k] * S3vx + dx * dl[k] * S3
+    for k in range(T):
+        a[5 * d + 8 + k] = nv[k]
+    for k in range(d):
+        a[k] -= n * dl[k]
+        a[d + 3 + k] -= dl[k] * S2
+        a[2 * d + 5 + k] -= dl[k] * S3
+        a[4 * d + 8 + k] -= dl[k] * S4
+        a[K + k] += dl[k]
+    a[d + 1] = A1x
+    a[2 * d + 3] = A2w
+    a[4 * d + 5] = A3w
+    a[4 * d + 6] = A3wx
+    a[6 * d + 8 + T] = A4ww
+    return s2 / (n * d), s4 / n, qq / n
 
 
 @njit(cache=True)
@@ -607,7 +648,7 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
         assert s.shape[1] == d + 1
         thermo = gamma > 0.0 or xi2 > 0.0
     if sums is not None:
-        assert shear is None and gamma > 0.0 and sums.shape[0] == 4 + 3 * d + d * (d + 1) // 2
+        assert shear is None and gamma > 0.0 and sums.shape[0] == 9 + 7 * d + d * (d + 1) // 2
     cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
     inv_rate = 1.0 / rate
     g = carray(_stack(dims, 1, np.float64), d)
@@ -616,10 +657,14 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     sig_v = carray(_stack(dims, 1, np.float64), d)
     ring_i = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
     ring_j = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
-    if sums is not None:
-        oi = carray(_stack(dims, 1, np.float64), d)
-        oj = carray(_stack(dims, 1, np.float64), d)
-        Gi = Gj = 1.0
+    if sums is not None:                                 # the sums and the offset on the stack: no aliasing
+        nsum = 9 + 6 * d + d * (d + 1) // 2
+        acc = carray(_stack(dims, 12, np.float64), 12 * d)
+        off = carray(_stack(dims, 1, np.float64), d)
+        for c in range(nsum):
+            acc[c] = sums[c]
+        for c in range(d):
+            off[c] = sums[nsum + c]
     S = load(st, 0)
     Si = load(st, 4)
     for k in range(min(LOOKAHEAD, n_att)):
@@ -647,19 +692,19 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
         if thermo:
             if gamma > 0.0:
                 F *= _expneg(gamma * dt)
-                if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
-                    _rebase(s, F, d)
-                    F = 1.0
                 if sums is not None:
                     if F < 1e-16:                         # G^4 must stay finite: rebase, sums from scratch
                         _rebase(s, F, d)
                         F = 1.0
-                        _tally_all(s, d, sums)
-                    Gi = s[i, d]                          # i and j before the move: their terms go out
-                    Gj = s[j, d]                          # with the new ones in (_tally_pair)
-                    for c in range(d):
-                        oi[c] = s[i, c]
-                        oj[c] = s[j, c]
+                        _tally_all(s, d, acc, off)
+                    _tally_add(acc, s, i, d, s[i, d], -1.0, off)    # i and j before the move: terms out
+                    _tally_add(acc, s, j, d, s[j, d], -1.0, off)
+                    for c in range(d):                    # the actual velocities (the offset applied)
+                        s[i, c] -= off[c]
+                        s[j, c] -= off[c]
+                if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
+                    _rebase(s, F, d)
+                    F = 1.0
                 Finv = 1.0 / F
             if xi2 > 0.0:
                 for c in range(2 * d):
@@ -684,7 +729,7 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
                 S = unit_vector(S, perp, d)
             if w * gmax >= gn:
                 if sums is not None:                      # moved by the bath, not collided
-                    _tally_pair(sums, s, i, j, d, oi, oj, Gi, Gj, Finv)
+                    _tally_put(acc, s, i, j, d, Finv, off)
                 continue                                  # rejected attempt (thinning)
             if gn > gmax:
                 exceed += 1
@@ -716,9 +761,12 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             dv = f * sig_v[c]
             s[i, c] -= dv
             s[j, c] += dv
-        if sums is not None:                              # i and j at the clock 1/F: old terms out, new in
-            _tally_pair(sums, s, i, j, d, oi, oj, Gi, Gj, Finv)
+        if sums is not None:                              # i and j moved: offset back, new terms in
+            _tally_put(acc, s, i, j, d, Finv, off)
         coll += 1
+    if sums is not None:
+        for c in range(nsum):
+            sums[c] = acc[c]
     store(st, 0, S)
     store(st, 4, Si)
     return t, F, coll, exceed, gseen

@@ -22,10 +22,12 @@ from imm_ns.dsmc.measurements.heat_theory import shape_weights, theta_q
 
 
 class Relaxing:
-    """A crn gas measured after every advance: T, <v^4> and the heat flux qx (``Gas.flux``)."""
+    """A crn gas measured after every advance: T, <v^4> and the heat flux qx (``Gas.flux``: the mean of
+    the stored velocities removed, then the conditional moments at t), in O(1) from the event loop's
+    running sums (``tally``; with drag: the same numbers as the pass over N, to rounding)."""
 
     def __init__(self, p, v, seed, bath_of=None):
-        self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of)
+        self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of, tally=True)
         self.T, self.m4, self.qx = self.g.flux()
 
     @property
