@@ -52,12 +52,13 @@ class Gas:
     streams seeded ``seed``. ``shear``: a shear rate a (uniform shear flow), else None. ``crn``: draw the
     same random numbers on every attempt, accepted or not (runs differenced with common random numbers).
     ``v``: initial velocities (copied; default: a Maxwellian at T = 1 from PCG64(seed), mean removed).
-    ``tally``: keep the running moment sums of the kernel's ``sums`` option (drag required, no shear;
-    ignored without drag), so that :meth:`flux` costs O(1): the same measurement as without, the mean of
-    the stored velocities removed from every particle (lazily, through an offset) and the conditional
-    moments at t (kernel.tally_measure)."""
+    ``tally``: None, "flux" or "T": keep the running moment sums of the kernel's ``sums`` option (drag
+    required, no shear; ignored without drag), so that :meth:`flux` costs O(1): the same measurement as
+    without, the mean of the stored velocities removed from every particle (lazily, through an offset)
+    and the conditional moments at t (kernel.tally_measure); "T": the sums of T alone (a cheaper loop;
+    <v^4> and the flux NaN)."""
 
-    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None, tally=False):
+    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None, tally=None):
         self.p = p
         self.d = d = p.d
         self.gamma, self.xi2 = thermostat(p if bath_of is None else bath_of)
@@ -81,7 +82,10 @@ class Gas:
         self.p_acc = 0.3
         self.collisions = self.attempts = self.exceed = 0
         self.sums = None
-        if tally and self.gamma > 0 and self.shear is None:
+        if tally not in (None, "T", "flux"):
+            raise ValueError(f"tally: None, 'T' or 'flux'; got {tally!r}")
+        self.tally = tally
+        if tally is not None and self.gamma > 0 and self.shear is None:
             self.sums = np.zeros(kernel.tally_size(d))
             kernel.tally_rebase(self.s, self.dims, 1.0, self.sums)
 
@@ -115,7 +119,8 @@ class Gas:
             if self.F < TALLY_REBASE:
                 self.rebase()
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
-                                     self.xi2, ihs, self.gmax, None, True if self.crn else None, self.sums)
+                                     self.xi2, ihs, self.gmax, None, True if self.crn else None, self.sums,
+                                     None if self.tally == "flux" else True)
         elif self.crn:
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
                                      self.xi2, ihs, self.gmax, None, True)
@@ -173,7 +178,7 @@ class Gas:
         """(T, <v^4>, heat flux <|v|^2 v_x / 2>) at the current time (the mean of the stored velocities
         removed first). With ``tally``: in O(1) from the running sums (the clocks are not rebased)."""
         if self.sums is not None:
-            return kernel.tally_measure(self.sums, self.dims, self.n, self.F, self.gamma, self.xi2)
+            return kernel.tally_measure(self.sums, self.dims, self.n, self.F, self.gamma, self.xi2, self.tally == "flux")
         out = kernel.conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
         self.F = 1.0
         return out

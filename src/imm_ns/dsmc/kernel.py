@@ -477,13 +477,67 @@ def _tally_add(acc, s, p, d, G, sign, off):
 
 
 @njit(cache=True, inline="always")
-def _tally_put(acc, s, i, j, d, G, off):
-    """Particles i and j (actual velocities in s) stored back with the offset, their terms (clock G) in."""
+def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g, full):
+    """One update of every running sum for an attempt: the terms of particles i and j at their old
+    (actual) velocities ``oi``, ``oj`` and clocks Gi, Gj out, those at their new velocities (rows i, j of
+    ``s``, actual) and common clock g = 1/F in (the ``_tally_add`` terms, each sum written once).
+    ``full`` False: only the sums of T (S0v, S2, S2v, S2w), the others left as they are (stale)."""
+    T = d * (d + 1) // 2
+    g2 = g * g
+    g3 = g2 * g
+    g4 = g2 * g2
+    a2 = Gi * Gi
+    a3 = a2 * Gi
+    a4 = a2 * a2
+    b2 = Gj * Gj
+    b3 = b2 * Gj
+    b4 = b2 * b2
+    wi = 0.0
+    wj = 0.0
+    ui = 0.0
+    uj = 0.0
     for c in range(d):
-        s[i, c] += off[c]
-        s[j, c] += off[c]
-    _tally_add(acc, s, i, d, G, 1.0, off)
-    _tally_add(acc, s, j, d, G, 1.0, off)
+        wi += s[i, c] * s[i, c]
+        wj += s[j, c] * s[j, c]
+        ui += oi[c] * oi[c]
+        uj += oj[c] * oj[c]
+    xi = s[i, 0]
+    xj = s[j, 0]
+    yi = oi[0]
+    yj = oj[0]
+    acc[d + 2] += 2.0 * g2 - a2 - b2
+    acc[2 * d + 3] += g2 * (wi + wj) - a2 * ui - b2 * uj
+    if not full:                                      # T alone: S0v, S2, S2v, S2w
+        for c in range(d):
+            pi = s[i, c]
+            pj = s[j, c]
+            qi = oi[c]
+            qj = oj[c]
+            acc[c] += pi + pj - qi - qj
+            acc[d + 3 + c] += g2 * (pi + pj) - a2 * qi - b2 * qj
+        return
+    acc[d] += 2.0 * g - Gi - Gj
+    acc[d + 1] += g * (xi + xj) - Gi * yi - Gj * yj
+    acc[2 * d + 4] += 2.0 * g3 - a3 - b3
+    acc[4 * d + 5] += g3 * (wi + wj) - a3 * ui - b3 * uj
+    acc[4 * d + 6] += g3 * (wi * xi + wj * xj) - a3 * ui * yi - b3 * uj * yj
+    acc[4 * d + 7] += 2.0 * g4 - a4 - b4
+    acc[6 * d + 8 + T] += g4 * (wi * wi + wj * wj) - a4 * ui * ui - b4 * uj * uj
+    o = 5 * d + 8
+    for c in range(d):
+        pi = s[i, c]
+        pj = s[j, c]
+        qi = oi[c]
+        qj = oj[c]
+        acc[c] += pi + pj - qi - qj
+        acc[d + 3 + c] += g2 * (pi + pj) - a2 * qi - b2 * qj
+        acc[2 * d + 5 + c] += g3 * (pi + pj) - a3 * qi - b3 * qj
+        acc[3 * d + 5 + c] += g3 * (xi * pi + xj * pj) - a3 * yi * qi - b3 * yj * qj
+        acc[4 * d + 8 + c] += g4 * (pi + pj) - a4 * qi - b4 * qj
+        acc[5 * d + 8 + T + c] += g4 * (wi * pi + wj * pj) - a4 * ui * qi - b4 * uj * qj
+        for k in range(c, d):
+            acc[o] += g4 * (pi * s[i, k] + pj * s[j, k]) - a4 * qi * oi[k] - b4 * qj * oj[k]
+            o += 1
 
 
 @njit(cache=True, inline="always")
@@ -514,14 +568,15 @@ def tally_rebase(s, dims, F, sums):
 
 
 @njit(cache=True)
-def tally_measure(sums, dims, n, F, gamma, xi2):
+def tally_measure(sums, dims, n, F, gamma, xi2, full):
     """The measurement of ``conditional_flux`` (heat-flux version 6) in O(1) from the running sums: the
     mean delta of the stored velocities is removed from every particle (lazily: O += delta, the sums
     shifted in closed form), then (T, <v^4>, <|v|^2 v_x / 2>) are the conditional expectations at time t
     (e_p = F G_p, var_p = xi2 / (2 gamma) (1 - e_p^2)) of the shifted stored velocities w_p = v_p - delta:
     T = sum (e^2 |w|^2 + d var) / (n d), <v^4> = sum (e^4 |w|^4 + 2 (d+2) e^2 |w|^2 var + d (d+2) var^2) / n,
     q_x = sum e w_x (e^2 |w|^2 + (d+2) var) / (2 n). The clocks are not rebased (the product F G is what
-    ``conditional_flux`` leaves, up to rounding). Drag required."""
+    ``conditional_flux`` leaves, up to rounding). Drag required. ``full`` False: the sums kept by
+    exact_chunk's ``lite`` option, T alone (the other two NaN)."""
     d = len(dims)
     T = d * (d + 1) // 2
     K = _tally_count_jit(d)
@@ -533,6 +588,19 @@ def tally_measure(sums, dims, n, F, gamma, xi2):
         dl[k] = a[k] / n
         d2 += dl[k] * dl[k]
     dx = dl[0]
+    if not full:                                          # T alone (the sums of exact_chunk's ``lite``)
+        dS2v = 0.0
+        for k in range(d):
+            dS2v += dl[k] * a[d + 3 + k]
+        S2 = a[d + 2]
+        A2w = a[2 * d + 3] - 2.0 * dS2v + d2 * S2
+        for k in range(d):
+            a[k] -= n * dl[k]
+            a[d + 3 + k] -= dl[k] * S2
+            a[K + k] += dl[k]
+        a[2 * d + 3] = A2w
+        F2 = F * F
+        return (F2 * A2w + d * c * (n - F2 * S2)) / (n * d), math.nan, math.nan
     S1, S1x = a[d], a[d + 1]
     S2, S2w = a[d + 2], a[2 * d + 3]
     S3, S3w, S3wx = a[2 * d + 4], a[4 * d + 5], a[4 * d + 6]
@@ -609,7 +677,8 @@ def tally_measure(sums, dims, n, F, gamma, xi2):
 
 
 @njit(cache=True)
-def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None, crn=None, sums=None):
+def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None, crn=None, sums=None,
+                lite=None):
     """Process n_att attempts on the particle state ``s`` (n, d+1) from time t (F = exp(-gamma (t - t_ref))),
     d = len(dims) (see ``dims``).
 
@@ -661,6 +730,9 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
         nsum = 9 + 6 * d + d * (d + 1) // 2
         acc = carray(_stack(dims, 12, np.float64), 12 * d)
         off = carray(_stack(dims, 1, np.float64), d)
+        oi = carray(_stack(dims, 1, np.float64), d)
+        oj = carray(_stack(dims, 1, np.float64), d)
+        Gi = Gj = 1.0
         for c in range(nsum):
             acc[c] = sums[c]
         for c in range(d):
@@ -697,11 +769,13 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
                         _rebase(s, F, d)
                         F = 1.0
                         _tally_all(s, d, acc, off)
-                    _tally_add(acc, s, i, d, s[i, d], -1.0, off)    # i and j before the move: terms out
-                    _tally_add(acc, s, j, d, s[j, d], -1.0, off)
-                    for c in range(d):                    # the actual velocities (the offset applied)
-                        s[i, c] -= off[c]
-                        s[j, c] -= off[c]
+                    Gi = s[i, d]                          # i and j before the move (actual velocities:
+                    Gj = s[j, d]                          # the offset applied), for _tally_pair
+                    for c in range(d):
+                        oi[c] = s[i, c] - off[c]
+                        oj[c] = s[j, c] - off[c]
+                        s[i, c] = oi[c]
+                        s[j, c] = oj[c]
                 if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
                     _rebase(s, F, d)
                     F = 1.0
@@ -729,7 +803,10 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
                 S = unit_vector(S, perp, d)
             if w * gmax >= gn:
                 if sums is not None:                      # moved by the bath, not collided
-                    _tally_put(acc, s, i, j, d, Finv, off)
+                    _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, lite is None)
+                    for c in range(d):
+                        s[i, c] += off[c]
+                        s[j, c] += off[c]
                 continue                                  # rejected attempt (thinning)
             if gn > gmax:
                 exceed += 1
@@ -762,7 +839,10 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             s[i, c] -= dv
             s[j, c] += dv
         if sums is not None:                              # i and j moved: offset back, new terms in
-            _tally_put(acc, s, i, j, d, Finv, off)
+            _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, lite is None)
+            for c in range(d):
+                s[i, c] += off[c]
+                s[j, c] += off[c]
         coll += 1
     if sums is not None:
         for c in range(nsum):
@@ -961,3 +1041,126 @@ def split_step(v, dt, n_coll, pi, pj, sig, ou, alpha, gamma, xi2):
             dv = half * sg * sig[k, c] / nn
             v[i, c] -= dv
             v[j, c] += dv
+
+
+# --- prepared states of the heat-flux method (measurements/heat_states.py: typed_state) ------------
+
+@njit(cache=True)
+def typed_sites(pops, K, w, c, eps, reflect, u, u2, stretch, iso, out):
+    """The site loop of heat_states.typed_state, one pass, the same arithmetic as its NumPy form (bit for
+    bit, tested): site i takes population k < K of ``pops`` (K, m, d) where the running sum of
+    w_k (1 + c_k eps x0) first exceeds u[i] (x0 = pops[0, i, 0], or 1 if ``iso``), into out[i]; unless
+    ``iso``: reflected (v -> -v) if u2[i] < max(0, -e), e = c_k eps (v_x - x0) - reflect eps v_x, then
+    v -> v - stretch eps v_x v and v_x += eps. Returns the smallest type probability met (< 0: eps too
+    large, the caller refuses)."""
+    m = pops.shape[1]
+    d = pops.shape[2]
+    pmin = math.inf
+    re = reflect * eps
+    se = stretch * eps
+    for i in range(m):
+        x0 = 1.0 if iso else pops[0, i, 0]
+        acc = 0.0
+        kk = K - 1
+        found = False
+        for k in range(K):
+            P = w[k] * (1.0 + c[k] * eps * x0)
+            if P < pmin:
+                pmin = P
+            acc += P
+            if not found and k < K - 1 and u[i] < acc:
+                kk = k
+                found = True
+        for a in range(d):
+            out[i, a] = pops[kk, i, a]
+        if iso:
+            continue
+        vx = out[i, 0]
+        e = c[kk] * eps * (vx - x0) - re * vx
+        if u2[i] < max(0.0, -e):
+            for a in range(d):
+                out[i, a] *= -1.0
+        if stretch != 0.0:
+            h = se * out[i, 0]
+            for a in range(d):
+                out[i, a] -= h * out[i, a]
+        out[i, 0] += eps
+    return pmin
+
+
+@njit(cache=True)
+def couple_scatter(out, order, ref, r_ref, r_o):
+    """out[order[k]] = ref[k] * (r_o[k] / r_ref[k]) for every k (heat_states.Coupling: the reference's
+    particles in speed order, given the speeds r_o of the other population in the same order)."""
+    d = ref.shape[1]
+    for k in range(order.shape[0]):
+        f = r_o[k] / r_ref[k]
+        p = order[k]
+        for c in range(d):
+            out[p, c] = ref[k, c] * f
+
+
+@njit(cache=True)
+def radix_argsort(x):
+    """np.argsort(x, kind="stable") of a float array without NaNs and without both -0.0 and +0.0 (the
+    only ties it orders differently): a least-significant-digit radix sort of the order-preserving
+    integer keys, 16 bits per pass (stable, 4 passes; ~2x faster than NumPy's at N = 10^5, measured)."""
+    n = x.shape[0]
+    bits = x.view(np.uint64)
+    top = uint64(1) << uint64(63)
+    key = np.empty(n, dtype=np.uint64)
+    for i in range(n):
+        u = bits[i]
+        key[i] = ~u if u & top else u | top
+    idx = np.arange(n)
+    key2 = np.empty_like(key)
+    idx2 = np.empty_like(idx)
+    cnt = np.empty(65536, dtype=np.int64)
+    mask = uint64(65535)
+    for sh in range(0, 64, 16):
+        shift = uint64(sh)
+        cnt[:] = 0
+        for i in range(n):
+            cnt[np.int64((key[i] >> shift) & mask)] += 1
+        tot = 0
+        for b in range(65536):
+            c = cnt[b]
+            cnt[b] = tot
+            tot += c
+        for i in range(n):
+            b = np.int64((key[i] >> shift) & mask)
+            q = cnt[b]
+            cnt[b] = q + 1
+            key2[q] = key[i]
+            idx2[q] = idx[i]
+        key, key2 = key2, key
+        idx, idx2 = idx2, idx
+    return idx
+
+
+@njit(cache=True)
+def radix_sort(x):
+    """np.sort(x) of a float array of non-negative numbers (speeds; no NaNs): the radix sort of
+    ``radix_argsort`` on the raw bits (in the order of the numbers when the sign bit is clear)."""
+    n = x.shape[0]
+    key = x.copy().view(np.uint64)
+    key2 = np.empty_like(key)
+    cnt = np.empty(65536, dtype=np.int64)
+    mask = uint64(65535)
+    for sh in range(0, 64, 16):
+        shift = uint64(sh)
+        cnt[:] = 0
+        for i in range(n):
+            cnt[np.int64((key[i] >> shift) & mask)] += 1
+        tot = 0
+        for b in range(65536):
+            c = cnt[b]
+            cnt[b] = tot
+            tot += c
+        for i in range(n):
+            b = np.int64((key[i] >> shift) & mask)
+            q = cnt[b]
+            cnt[b] = q + 1
+            key2[q] = key[i]
+        key, key2 = key2, key
+    return key.view(np.float64)

@@ -154,9 +154,15 @@ class Heat(Measurement):
 
     def warmup(self):
         from imm_ns.dsmc.gas import Gas
+        from imm_ns.dsmc.measurements.heat_states import couple, spread_uniforms, typed_state
         p = self.params
-        g = Gas(SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0), 0, crn=True)
-        g.warmup()
+        small = SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0)
+        for tally in (None, "T", "flux"):
+            Gas(small, 0, crn=True, tally=tally).warmup()
+        v = np.ones((1, 4, p.d))
+        typed_state(v, np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(4), np.ones(4))
+        couple(v[0], v[0])
+        spread_uniforms(v[0][:, 0], np.random.default_rng(0))
 
     def step(self):
         import time

@@ -15,6 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from imm_ns.dsmc import kernel
 from imm_ns.dsmc.gas import Gas
 from imm_ns.dsmc.params import collision_frequency, theory, thermostat
 from imm_ns.dsmc.stop import check_stop
@@ -24,10 +25,11 @@ from imm_ns.dsmc.measurements.heat_theory import shape_weights, theta_q
 class Relaxing:
     """A crn gas measured after every advance: T, <v^4> and the heat flux qx (``Gas.flux``: the mean of
     the stored velocities removed, then the conditional moments at t), in O(1) from the event loop's
-    running sums (``tally``; with drag: the same numbers as the pass over N, to rounding)."""
+    running sums (``tally`` "flux", or "T": T alone, m4 and qx NaN; with drag: the same numbers as the
+    pass over N, to rounding), or by that pass (``tally`` None: cheaper where measurements are rare)."""
 
-    def __init__(self, p, v, seed, bath_of=None):
-        self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of, tally=True)
+    def __init__(self, p, v, seed, bath_of=None, tally=None):
+        self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of, tally=tally)
         self.T, self.m4, self.qx = self.g.flux()
 
     @property
@@ -79,7 +81,7 @@ def capture(p, v, seed, T_target, start=6.0, dt=0.02, t_max=60.0):
         raise ValueError("target equals the steady temperature")
     T0 = T_target + math.copysign(max(abs(gap) * start, 0.05 * T_target), gap)
     T0 = max(T0, 0.1 * T_target)
-    g = Relaxing(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed)
+    g = Relaxing(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed, tally="T")
     nu_T = collision_frequency(p.model, p.d, p.q, T_target)
     while (g.T - T_target) * gap > 0:
         check_stop()
@@ -93,18 +95,42 @@ def capture(p, v, seed, T_target, start=6.0, dt=0.02, t_max=60.0):
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 
 
+def _sq(v):
+    """|v_i|^2 per row, summed over the components in order (the numbers of np.sum(v * v, axis=1), without
+    its (n, d) temporary and slow short-axis reduction)."""
+    out = v[:, 0] * v[:, 0]
+    for c in range(1, v.shape[1]):
+        out += v[:, c] * v[:, c]
+    return out
+
+
+class Coupling:
+    """:func:`couple` with the reference ``ref`` fixed: its speed ranks are computed once for all the
+    populations coupled to it (the same numbers as ``couple``). The sorts are kernel.radix_argsort and
+    radix_sort: NumPy's stable argsort and sort, about twice as fast."""
+
+    def __init__(self, ref):
+        r_ref = np.sqrt(_sq(ref))
+        self.order = kernel.radix_argsort(r_ref)
+        self.ref = np.ascontiguousarray(ref[self.order])
+        rr = r_ref[self.order]
+        self.r = np.where(rr > 0, rr, 1.0)
+
+    def __call__(self, other, out=None):
+        r_o = kernel.radix_sort(np.sqrt(_sq(other)))
+        out = np.empty_like(self.ref) if out is None else out
+        kernel.couple_scatter(out, self.order, self.ref, self.r, r_o)     # out[order] = ref * (r_o / r)
+        return out
+
+
 def couple(ref, other):
     """``other``'s speeds given, rank for rank, to the directions of ``ref``'s particles: particle i of
     the result has the direction of ref[i] and the speed of ``other`` of the same rank as |ref[i]|.
     Both are isotropic samples, so the result is a sample of ``other``'s distribution (its speeds,
     with directions independent of them), now paired with ``ref`` particle by particle: reflections
-    drawn with common uniforms for a pair then cost noise only through the pair's speed difference."""
-    r_ref = np.sqrt(np.sum(ref * ref, axis=1))
-    r_o = np.sort(np.sqrt(np.sum(other * other, axis=1)))
-    order = np.argsort(r_ref, kind="stable")
-    out = np.empty_like(ref)
-    out[order] = ref[order] * (r_o / np.where(r_ref[order] > 0, r_ref[order], 1.0))[:, None]
-    return out
+    drawn with common uniforms for a pair then cost noise only through the pair's speed difference.
+    (:class:`Coupling`; version 6 computed the same numbers with np.argsort and np.sort.)"""
+    return Coupling(ref)(other)
 
 
 def spread_uniforms(vx, rng):
@@ -112,7 +138,7 @@ def spread_uniforms(vx, rng):
     particles of similar v_x: the k-th particle in v_x order gets frac(U + k g), g the golden ratio
     conjugate. The reflections drawn with them then realize the density g (1 + s) with far less noise
     in every v_x window than independent uniforms would (the expectation is the same)."""
-    order = np.argsort(vx, kind="stable")
+    order = kernel.radix_argsort(np.ascontiguousarray(vx, dtype=np.float64))     # np.argsort(vx, kind="stable")
     u = np.empty(len(vx))
     u[order] = np.mod(rng.random() + GOLDEN * np.arange(len(vx)), 1.0)
     return u
@@ -122,7 +148,7 @@ def relax_pair(p, v_pos, v_neg, seed, t_end, dt):
     """P(s) = (q+(s) - q-(s)) / 2 at s = 0, dt, ..., t_end (units 1/nu_s) of the two states relaxing
     under the ordinary dynamics with common random numbers (the same streams; the attempt rate of
     both follows their mean temperature). Divided by eps by the caller."""
-    a, b = Relaxing(p, v_pos, seed), Relaxing(p, v_neg, seed)
+    a, b = Relaxing(p, v_pos, seed, tally="flux"), Relaxing(p, v_neg, seed, tally="flux")
     out = [(a.qx - b.qx) / 2]
     m4 = [(a.m4 - b.m4) / 2]
     times = [0.0]
@@ -182,25 +208,18 @@ def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False):
     cross term, -(1/2) w_k c_k eps v_x |e|, is odd in eps and of relative size ~ c_k eps |e| / eps: keep
     reflections out of the typed states with large c (they are used with one type, where they are exact). ``u``, ``u2``: uniforms per site, common to the +eps
     and -eps states, so that the two differ only where a site's type differs (by a small speed
-    difference) or where a reflection differs."""
-    K, m = len(types), len(types[0])
-    vx0 = np.ones(m) if iso else types[0][:, 0]
-    P = np.array([w[k] * (1 + c[k] * eps * vx0) for k in range(K)])
-    if P.min() < 0:
+    difference) or where a reflection differs. ``types``: a list of (m, d) arrays or one (K, m, d) array.
+    One compiled pass over the sites (kernel.typed_sites: the numbers of the NumPy form of version 6)."""
+    pops = types if isinstance(types, np.ndarray) and types.ndim == 3 else np.stack(types)
+    pops = np.ascontiguousarray(pops, dtype=np.float64)
+    K, m, d = pops.shape
+    out = np.empty((m, d))
+    pmin = kernel.typed_sites(pops, K, np.asarray(w, dtype=np.float64), np.asarray(c, dtype=np.float64), float(eps),
+                              float(reflect), np.ascontiguousarray(u, dtype=np.float64),
+                              np.ascontiguousarray(u2, dtype=np.float64), float(stretch), bool(iso), out)
+    if pmin < 0:
         raise ValueError(f"type probabilities below 0: eps {eps:g} too large for coefficients {c}")
-    cum = np.cumsum(P, axis=0)
-    k = np.minimum(np.sum(u[None, :] >= cum[:-1], axis=0), K - 1) if K > 1 else np.zeros(m, int)
-    stack = np.stack(types)
-    v = stack[k, np.arange(m)].copy()
-    if iso:                             # constant probabilities: density sum_k w_k (1 + c_k eps) g_k exactly
-        return v
-    e = c[k] * eps * (v[:, 0] - vx0) - reflect * eps * v[:, 0]
-    flip = u2 < np.maximum(0.0, -e)
-    v[flip] *= -1.0
-    if stretch:
-        v -= stretch * eps * v[:, :1] * v
-    v[:, 0] += eps
-    return v
+    return out
 
 
 def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0.04, t_end=2.5, dt=0.05,
@@ -233,19 +252,23 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     xi = theory(p)[0]
     g0 = base / math.sqrt(float(np.mean(np.sum(base * base, axis=1))) / p.d)   # exactly T = 1, as every type
     v_max = max(v_max, float(np.max(np.abs(g0[:, 0]))) * (1 + 1e-12))
-    hs, coll = [], 0
+    pops = np.empty((5, n, p.d))                            # g0, h1, h2, s+, s-: the types of every run
+    pops[0] = g0
+    cp = Coupling(g0)                                       # g0's speed ranks, once
+    coll = 0
     for k in (1, 2):
         w, _, c = capture(p, base, seed * 16 + k, T_target=math.exp(k * delta), start=start)
-        hs.append(couple(g0, w * math.exp(-k * delta / 2)))
+        cp(w * math.exp(-k * delta / 2), out=pops[k])
         coll += c
     b, h = shape_weights(p, delta, delta_s) if weights is None else weights
     if b != 0:
         sp, c1 = steady_shape(p, base, seed * 16 + 3, xi * math.exp(delta_s))
         sm, c2 = steady_shape(p, base, seed * 16 + 4, xi * math.exp(-delta_s))
         coll += c1 + c2
-        sp, sm = couple(g0, sp), couple(g0, sm)
+        cp(sp, out=pops[3])
+        cp(sm, out=pops[4])
     else:                     # the threshold (no drag): b = 0, no steady state at another xi*_s is needed (or exists)
-        sp = sm = g0
+        pops[3] = pops[4] = g0
     q1 = 1 + theta_q(p)
     X3 = np.array([-3.0, 4.0, -1.0]) / (2 * h)
     u = spread_uniforms(g0[:, 0], rng)
@@ -261,11 +284,11 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     wD, cD, _ = typed(-np.concatenate([(2 * q1 / p.d + 1 - b) * X3, b * np.array([1.0, -1.0]) / (2 * delta_s)]))
     eD = min(eps_direct, 0.9 / float(np.max(np.abs(cD))))
     runs = {
-        "A_D": ([g0], *one, eps_direct, 0.5, 0.5),
-        "A_S": ([g0, *hs], wA, cA, eA, 0.0, 0.0),
-        "B_D": ([g0], *one, eps_direct, 1.0, 0.0),
-        "B_S": ([g0, *hs, sp, sm], wB, cB, eB, 0.0, 0.0),
-        "D": ([g0, *hs, sp, sm], wD, cD, eD, 0.0, 0.0),
+        "A_D": (pops[:1], *one, eps_direct, 0.5, 0.5),
+        "A_S": (pops[:3], wA, cA, eA, 0.0, 0.0),
+        "B_D": (pops[:1], *one, eps_direct, 1.0, 0.0),
+        "B_S": (pops, wB, cB, eB, 0.0, 0.0),
+        "D": (pops, wD, cD, eD, 0.0, 0.0),
     }
     P = {}
     grid = dt * np.arange(int(round(t_end / dt)) + 1)
