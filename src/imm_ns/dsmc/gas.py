@@ -73,15 +73,22 @@ class Gas:
         n = len(v)
         self.n = n
         self.s = particle_state(n, d) if self.shear is None else shear_state(n, d)
-        self.s[:, :d] = v - v.mean(axis=0) if fresh else v
-        self.s[:, d] = 1.0 if self.gamma > 0 else 0.0                # every clock at t = 0
+        clock = 1.0 if self.gamma > 0 else 0.0                       # every clock at t = 0
+        if fresh or self.shear is not None or v.dtype != np.float64 or v.ndim != 2:
+            self.s[:, :d] = v - v.mean(axis=0) if fresh else v
+            self.s[:, d] = clock
+        else:                                                        # the same copy in one compiled pass
+            kernel.load_state(self.s, self.dims, v, clock)
         if self.shear is not None:
             self.s[:, d + 1] = 0.0
         self.t, self.F = 0.0, 1.0
-        self.gmax = 5.0 * math.sqrt(2.0 if fresh else 2.0 * max(1.0, float(np.mean(v * v))))
+        # IMM never uses g_max: the heat-flux (crn) gases skip the mean of v^2 there (its pass over N)
+        skip = fresh or (self.crn and p.model != "ihs")
+        self.gmax = 5.0 * math.sqrt(2.0 if skip else 2.0 * max(1.0, float(np.mean(v * v))))
         self.p_acc = 0.3
         self.collisions = self.attempts = self.exceed = 0
         self.sums = None
+        self.stale = False                       # tally: the sums recomputed before their next use
         if tally not in (None, "T", "flux"):
             raise ValueError(f"tally: None, 'T' or 'flux'; got {tally!r}")
         self.tally = tally
@@ -116,7 +123,7 @@ class Gas:
         p = self.p
         ihs = p.model == "ihs"
         if self.sums is not None:
-            if self.F < TALLY_REBASE:
+            if self.F < TALLY_REBASE or self.stale:
                 self.rebase()
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
                                      self.xi2, ihs, self.gmax, None, True if self.crn else None, self.sums,
@@ -178,6 +185,8 @@ class Gas:
         """(T, <v^4>, heat flux <|v|^2 v_x / 2>) at the current time (the mean of the stored velocities
         removed first). With ``tally``: in O(1) from the running sums (the clocks are not rebased)."""
         if self.sums is not None:
+            if self.stale:
+                self.rebase()
             return kernel.tally_measure(self.sums, self.dims, self.n, self.F, self.gamma, self.xi2, self.tally == "flux")
         out = kernel.conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
         self.F = 1.0
@@ -190,8 +199,7 @@ class Gas:
             self.rebase()                                             # the offset applied, F = 1
         kernel.sync_state(self.s, self.dims, self.t, self.F, self.gamma, self.xi2, self.st)
         self.F = 1.0
-        if self.sums is not None:
-            kernel.tally_rebase(self.s, self.dims, 1.0, self.sums)
+        self.stale = self.sums is not None                           # the sums recomputed if the gas goes on
         return self.s[:, : self.d].copy()
 
     def rebase(self):
@@ -199,6 +207,7 @@ class Gas:
         state and the sums recomputed from scratch (one pass over N)."""
         if self.sums is not None:
             kernel.tally_rebase(self.s, self.dims, self.F, self.sums)
+            self.stale = False
         elif self.gamma > 0:
             kernel.rebase_clocks(self.s, self.F)
         self.F = 1.0
@@ -230,6 +239,8 @@ class Gas:
                prefix + "gas": np.array([float(getattr(self, k)) for k in SCALARS]),
                prefix + "rng": np.array(json.dumps(self.rng.bit_generator.state))}
         if self.sums is not None:
+            if self.stale:
+                self.rebase()
             out[prefix + "sums"] = self.sums.copy()
         return out
 
@@ -260,3 +271,4 @@ class Gas:
             if sums is None or sums.shape != self.sums.shape or sums.dtype != np.float64 or not np.all(np.isfinite(sums)):
                 raise CorruptEntry("running moment sums missing or malformed")
             self.sums[...] = sums
+            self.stale = False

@@ -900,6 +900,16 @@ def _remove_mean(s, dims):
             s[p, c] -= mean[c]
 
 
+@njit(cache=True)
+def load_state(s, dims, v, clock):
+    """s[:, :d] = v and every clock s[:, d] = ``clock`` in one pass (the numbers of the NumPy assignments)."""
+    d = len(dims)
+    for p in range(s.shape[0]):
+        for c in range(d):
+            s[p, c] = v[p, c]
+        s[p, d] = clock
+
+
 @njit(cache=True, inline="always")
 def _conditional(s, dims, t, F, gamma, xi2, flux):
     """(T, <v^4>, <|v|^2 v_x / 2> if ``flux`` else 0) at time t: the body of ``conditional_moments`` and

@@ -32,7 +32,7 @@ import numpy as np
 from imm_ns.dsmc.driver import Measurement
 from imm_ns.dsmc.estimate import jackknife
 from imm_ns.dsmc.forecast import seconds_per_collision
-from imm_ns.dsmc.measurements.heat_states import replica, steady_base
+from imm_ns.dsmc.measurements.heat_states import _sq, replica, steady_base
 from imm_ns.dsmc.measurements.heat_theory import (HEAT_DOMAIN, heat_flux_rate, rates, shape_weights, theory_values,
                                                   theta_q)
 from imm_ns.dsmc.params import SimParams, check_sim_params, theory
@@ -175,7 +175,7 @@ class Heat(Measurement):
         self.PB.append(PB)
         self.PD.append(PD)
         self.coll.append(int(c0 + c))
-        self.Tb.append(float(np.mean(np.sum(base * base, axis=1))) / self.params.d)   # the steady sample's T
+        self.Tb.append(float(np.mean(_sq(base))) / self.params.d)   # the steady sample's T
         self.walls.append(time.perf_counter() - t0)
         self.collisions = int(sum(self.coll))
 

@@ -89,7 +89,7 @@ def capture(p, v, seed, T_target, start=6.0, dt=0.02, t_max=60.0):
             raise RuntimeError(f"capture: T = {g.T:.5g} did not cross {T_target:g} within t = {t_max:g}")
         g.advance(dt * nu_T / collision_frequency(p.model, p.d, p.q, max(g.T, 1e-12)))
     w = g.velocities()
-    return w * math.sqrt(T_target / float(np.mean(np.sum(w * w, axis=1)) / p.d)), g.t, g.collisions
+    return w * math.sqrt(T_target / float(np.mean(_sq(w)) / p.d)), g.t, g.collisions
 
 
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
@@ -192,7 +192,7 @@ def steady_shape(p, v, seed, xi, t_relax=5.0):
         check_stop()
         g.advance(0.5 / nu)
     w = g.velocities()
-    return w / math.sqrt(float(np.mean(np.sum(w * w, axis=1)) / p.d)), g.collisions
+    return w / math.sqrt(float(np.mean(_sq(w)) / p.d)), g.collisions
 
 
 def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False):
@@ -250,7 +250,7 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     rng = np.random.Generator(np.random.PCG64([seed, 11]))
     n = p.particles
     xi = theory(p)[0]
-    g0 = base / math.sqrt(float(np.mean(np.sum(base * base, axis=1))) / p.d)   # exactly T = 1, as every type
+    g0 = base / math.sqrt(float(np.mean(_sq(base))) / p.d)   # exactly T = 1, as every type
     v_max = max(v_max, float(np.max(np.abs(g0[:, 0]))) * (1 + 1e-12))
     pops = np.empty((5, n, p.d))                            # g0, h1, h2, s+, s-: the types of every run
     pops[0] = g0
