@@ -272,3 +272,34 @@ class Gas:
                 raise CorruptEntry("running moment sums missing or malformed")
             self.sums[...] = sums
             self.stale = False
+
+
+def chunk_pair(a, b, rate, k):
+    """``a.chunk(rate, k)`` and ``b.chunk(rate, k)`` for two gases that draw the same random numbers (the
+    +eps and -eps states of a heat-flux pair: crn, ``tally`` "flux", the same streams, clock, F and
+    g_max): one pass of kernel.pair_chunk, each number drawn once for both -- the same states, clocks,
+    streams and counters as the two calls (which are made instead when the gases do not qualify)."""
+    same = (a.sums is not None and b.sums is not None and a.tally == b.tally == "flux" and a.crn and b.crn
+            and a.n == b.n and a.t == b.t and a.F == b.F and a.gmax == b.gmax and a.p == b.p
+            and a.gamma == b.gamma and a.xi2 == b.xi2 and np.array_equal(a.st, b.st))
+    if not same:
+        a.chunk(rate, k)
+        b.chunk(rate, k)
+        return
+    for g in (a, b):
+        if g.F < TALLY_REBASE or g.stale:
+            g.rebase()
+    p = a.p
+    ihs = p.model == "ihs"
+    t, F, ca, cb, ea, eb, ga, gb = kernel.pair_chunk(a.s, b.s, a.dims, a.t, a.F, rate, k, a.st, p.alpha, a.gamma,
+                                                     a.xi2, ihs, a.gmax, a.sums, b.sums)
+    b.st[:] = a.st
+    for g, coll, exc, gseen in ((a, ca, ea, ga), (b, cb, eb, gb)):
+        g.t, g.F = t, F
+        g.collisions += coll
+        g.attempts += k
+        g.exceed += exc
+        if ihs:
+            g.p_acc = max(0.05, coll / k)
+            if exc:
+                g.gmax = max(g.gmax, 1.1 * gseen)

@@ -852,6 +852,174 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     return t, F, coll, exceed, gseen
 
 
+@njit(cache=True, inline="always")
+def _pair_move(s, acc, off, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ihs, gmax, w, u, perp0, sig0,
+               g, perp, sig_v, half):
+    """One attempt of ``pair_chunk`` on one state: exactly the work of exact_chunk (crn, ``sums``) for the
+    pair (i, j) given the attempt's draws (noise z, IHS: w, u and the direction perp0; IMM: sigma sig0).
+    Returns (collided, exceeded, |g|)."""
+    Gi = s[i, d]
+    Gj = s[j, d]
+    for c in range(d):
+        oi[c] = s[i, c] - off[c]
+        oj[c] = s[j, c] - off[c]
+        s[i, c] = oi[c]
+        s[j, c] = oj[c]
+    _ou(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d)
+    _ou(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d)
+    gg = 0.0
+    for c in range(d):
+        g[c] = s[i, c] - s[j, c]
+        gg += g[c] * g[c]
+    gn = 0.0
+    collided = True
+    exceeded = False
+    if ihs:
+        gn = math.sqrt(gg)
+        if w * gmax >= gn:
+            collided = False
+        else:
+            exceeded = gn > gmax
+            x = math.sqrt(1.0 - (u if d == 3 else u ** (2.0 / (d - 1))))
+            dot = 0.0
+            for c in range(d):
+                perp[c] = perp0[c]
+                dot += perp[c] * g[c]
+            nn = 0.0
+            for c in range(d):
+                perp[c] -= dot * g[c] / gg
+                nn += perp[c] * perp[c]
+            nn = math.sqrt(nn)
+            y = math.sqrt(max(0.0, 1.0 - x * x))
+            sg = 0.0
+            for c in range(d):
+                sig_v[c] = x * g[c] / gn + y * perp[c] / nn
+                sg += sig_v[c] * g[c]
+            f = half * sg
+            for c in range(d):
+                dv = f * sig_v[c]
+                s[i, c] -= dv
+                s[j, c] += dv
+    else:
+        sg = 0.0
+        for c in range(d):
+            sg += sig0[c] * g[c]
+        f = half * sg
+        for c in range(d):
+            dv = f * sig0[c]
+            s[i, c] -= dv
+            s[j, c] += dv
+    _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, True)
+    for c in range(d):
+        s[i, c] += off[c]
+        s[j, c] += off[c]
+    return collided, exceeded, gn
+
+
+@njit(cache=True)
+def pair_chunk(sa, sb, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sums_a, sums_b):
+    """exact_chunk (options ``crn`` True and ``sums``, full) on two states at once with the same draws: the
+    +eps and -eps states of a heat-flux pair, which run with the same streams, attempt rate, clocks and
+    g_max (heat_states.relax_pair). Every attempt's random numbers are drawn once and applied to both,
+    so each state goes through exactly the operations of its own exact_chunk call (the stream ``st`` is
+    left as that call would leave it; a second copy of it is the caller's to update). F, the clocks'
+    factor, is common (both states start at F = 1 and rebase together). Returns (t, F, collisions a,
+    collisions b, exceedances a, exceedances b, max |g| a, max |g| b)."""
+    n = sa.shape[0]
+    d = len(dims)
+    assert sb.shape[0] == n and sa.shape[1] == d + 1 and sb.shape[1] == d + 1 and gamma > 0.0
+    nsum = 9 + 6 * d + d * (d + 1) // 2
+    assert sums_a.shape[0] == nsum + d and sums_b.shape[0] == nsum + d
+    cvar = xi2 / (2.0 * gamma)
+    inv_rate = 1.0 / rate
+    g = carray(_stack(dims, 1, np.float64), d)
+    z = carray(_stack(dims, 2, np.float64), 2 * d)
+    perp = carray(_stack(dims, 1, np.float64), d)
+    perp0 = carray(_stack(dims, 1, np.float64), d)
+    sig_v = carray(_stack(dims, 1, np.float64), d)
+    sig0 = carray(_stack(dims, 1, np.float64), d)
+    ring_i = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
+    ring_j = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
+    acc_a = carray(_stack(dims, 12, np.float64), 12 * d)
+    acc_b = carray(_stack(dims, 12, np.float64), 12 * d)
+    off_a = carray(_stack(dims, 1, np.float64), d)
+    off_b = carray(_stack(dims, 1, np.float64), d)
+    oi = carray(_stack(dims, 1, np.float64), d)
+    oj = carray(_stack(dims, 1, np.float64), d)
+    for c in range(nsum):
+        acc_a[c] = sums_a[c]
+        acc_b[c] = sums_b[c]
+    for c in range(d):
+        off_a[c] = sums_a[nsum + c]
+        off_b[c] = sums_b[nsum + c]
+    for c in range(2 * d):
+        z[c] = 0.0
+    S = load(st, 0)
+    Si = load(st, 4)
+    for k in range(min(LOOKAHEAD, n_att)):
+        ring_i[k], ring_j[k], Si = _pair(Si, n)
+        prefetch(sa, ring_i[k])
+        prefetch(sa, ring_j[k])
+        prefetch(sb, ring_i[k])
+        prefetch(sb, ring_j[k])
+    coll_a = coll_b = 0
+    exc_a = exc_b = 0
+    gseen_a = gseen_b = 0.0
+    half = 0.5 * (1.0 + alpha)
+    w = 0.0
+    u = 0.0
+    for k in range(n_att):
+        slot = k & (LOOKAHEAD - 1)
+        i = ring_i[slot]
+        j = ring_j[slot]
+        if k + LOOKAHEAD < n_att:
+            a, b, Si = _pair(Si, n)
+            ring_i[slot] = a
+            ring_j[slot] = b
+            prefetch(sa, a)
+            prefetch(sa, b)
+            prefetch(sb, a)
+            prefetch(sb, b)
+        dt, S = exponential(S)
+        dt *= inv_rate
+        t += dt
+        F *= _expneg(gamma * dt)
+        if F < 1e-16:                                     # as exact_chunk: rebase, sums from scratch
+            _rebase(sa, F, d)
+            _rebase(sb, F, d)
+            F = 1.0
+            _tally_all(sa, d, acc_a, off_a)
+            _tally_all(sb, d, acc_b, off_b)
+        Finv = 1.0 / F
+        if xi2 > 0.0:
+            for c in range(2 * d):
+                z[c], S = normal(S)
+        if ihs:
+            w, S = uniform(S)
+            u, S = uniform(S)
+            S = unit_vector(S, perp0, d)
+        else:
+            S = unit_vector(S, sig0, d)
+        ca, ea, gna = _pair_move(sa, acc_a, off_a, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ihs, gmax,
+                                 w, u, perp0, sig0, g, perp, sig_v, half)
+        cb, eb, gnb = _pair_move(sb, acc_b, off_b, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ihs, gmax,
+                                 w, u, perp0, sig0, g, perp, sig_v, half)
+        coll_a += 1 if ca else 0
+        coll_b += 1 if cb else 0
+        exc_a += 1 if ea else 0
+        exc_b += 1 if eb else 0
+        if gna > gseen_a:
+            gseen_a = gna
+        if gnb > gseen_b:
+            gseen_b = gnb
+    for c in range(nsum):
+        sums_a[c] = acc_a[c]
+        sums_b[c] = acc_b[c]
+    store(st, 0, S)
+    store(st, 4, Si)
+    return t, F, coll_a, coll_b, exc_a, exc_b, gseen_a, gseen_b
+
+
 @njit(cache=True)
 def random_floor(st, dims, n_att, n_acc, n, noise, ihs):
     """Draw exactly the random numbers of a chunk (n_att attempts, n_acc accepted) and nothing else."""

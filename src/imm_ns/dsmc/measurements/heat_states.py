@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from imm_ns.dsmc import kernel
-from imm_ns.dsmc.gas import Gas
+from imm_ns.dsmc.gas import Gas, chunk_pair
 from imm_ns.dsmc.params import collision_frequency, theory, thermostat
 from imm_ns.dsmc.stop import check_stop
 from imm_ns.dsmc.measurements.heat_theory import shape_weights, theta_q
@@ -54,6 +54,14 @@ class Relaxing:
 
     def velocities(self):
         return self.g.velocities()
+
+
+def advance_pair(a, b, duration, rate):
+    """``a.advance(duration, rate=rate)`` and ``b.advance(duration, rate=rate)`` in one pass of the event
+    loop (:func:`~imm_ns.dsmc.gas.chunk_pair`: the same numbers), then both measured."""
+    chunk_pair(a.g, b.g, rate, max(1, int(round(rate * duration))))
+    for r in (a, b):
+        r.T, r.m4, r.qx = r.g.flux()
 
 
 def steady_temperature(p):
@@ -160,8 +168,7 @@ def relax_pair(p, v_pos, v_neg, seed, t_end, dt):
         ra, rb = a.schedule(T), b.schedule(T)
         rate = max(ra, rb)                             # IHS: the larger majorant serves both
         a.g.gmax = b.g.gmax = max(a.g.gmax, b.g.gmax)
-        a.advance(dt / nu, rate=rate)
-        b.advance(dt / nu, rate=rate)
+        advance_pair(a, b, dt / nu, rate)                # a.advance(dt / nu, rate=rate), then b's
         out.append((a.qx - b.qx) / 2)
         m4.append((a.m4 - b.m4) / 2)
         times.append(nu * (a.t + b.t) / 2)
