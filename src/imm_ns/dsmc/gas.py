@@ -74,11 +74,22 @@ class Gas:
         self.n = n
         self.s = particle_state(n, d) if self.shear is None else shear_state(n, d)
         clock = 1.0 if self.gamma > 0 else 0.0                       # every clock at t = 0
+        if tally not in (None, "T", "flux"):
+            raise ValueError(f"tally: None, 'T' or 'flux'; got {tally!r}")
+        self.tally = tally
+        self.sums = None
+        self.stale = False                       # tally: the sums recomputed before their next use
+        loaded = False
         if fresh or self.shear is not None or v.dtype != np.float64 or v.ndim != 2:
             self.s[:, :d] = v - v.mean(axis=0) if fresh else v
             self.s[:, d] = clock
         else:                                                        # the same copy in one compiled pass
-            kernel.load_state(self.s, self.dims, v, clock)
+            if tally is not None and self.gamma > 0:                 # with the running sums
+                self.sums = np.zeros(kernel.tally_size(d))
+                kernel.load_state(self.s, self.dims, v, clock, self.sums, tally == "flux")
+                loaded = True
+            else:
+                kernel.load_state(self.s, self.dims, v, clock)
         if self.shear is not None:
             self.s[:, d + 1] = 0.0
         self.t, self.F = 0.0, 1.0
@@ -87,12 +98,7 @@ class Gas:
         self.gmax = 5.0 * math.sqrt(2.0 if skip else 2.0 * max(1.0, float(np.mean(v * v))))
         self.p_acc = 0.3
         self.collisions = self.attempts = self.exceed = 0
-        self.sums = None
-        self.stale = False                       # tally: the sums recomputed before their next use
-        if tally not in (None, "T", "flux"):
-            raise ValueError(f"tally: None, 'T' or 'flux'; got {tally!r}")
-        self.tally = tally
-        if tally is not None and self.gamma > 0 and self.shear is None:
+        if tally is not None and self.gamma > 0 and self.shear is None and not loaded:
             self.sums = np.zeros(kernel.tally_size(d))
             kernel.tally_rebase(self.s, self.dims, 1.0, self.sums)
 
@@ -191,6 +197,17 @@ class Gas:
         out = kernel.conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
         self.F = 1.0
         return out
+
+    def temperature(self):
+        """The T of :meth:`flux` alone (the same number and the same changes to the state; cheaper)."""
+        if self.sums is not None:
+            if self.stale:
+                self.rebase()
+            return kernel.tally_measure(self.sums, self.dims, self.n, self.F, self.gamma, self.xi2, False)[0] \
+                if self.tally == "T" else self.flux()[0]
+        T = kernel.conditional_T(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
+        self.F = 1.0
+        return T
 
     def velocities(self):
         """A copy of the velocities of all particles at the current time (every particle moved there with

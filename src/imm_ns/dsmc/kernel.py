@@ -541,6 +541,20 @@ def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g, full):
 
 
 @njit(cache=True, inline="always")
+def _tally_add_T(acc, s, p, d, G):
+    """The terms of particle p (velocity s[p, :d], no offset, clock G) in the sums of T alone."""
+    g2 = G * G
+    ww = 0.0
+    for c in range(d):
+        x = s[p, c]
+        ww += x * x
+        acc[c] += x
+        acc[d + 3 + c] += g2 * x
+    acc[d + 2] += g2
+    acc[2 * d + 3] += g2 * ww
+
+
+@njit(cache=True, inline="always")
 def _tally_all(s, d, acc, off):
     """The running sums from scratch (one pass over the particles; the offset entries untouched)."""
     for c in range(_tally_count_jit(d)):
@@ -1069,13 +1083,26 @@ def _remove_mean(s, dims):
 
 
 @njit(cache=True)
-def load_state(s, dims, v, clock):
-    """s[:, :d] = v and every clock s[:, d] = ``clock`` in one pass (the numbers of the NumPy assignments)."""
+def load_state(s, dims, v, clock, sums=None, full=True):
+    """s[:, :d] = v and every clock s[:, d] = ``clock`` in one pass (the numbers of the NumPy assignments);
+    with ``sums`` (the ``sums`` option's array) the running sums of the state in the same pass (those of
+    ``tally_rebase``; ``full`` False: the sums of T alone), the offset zero."""
     d = len(dims)
+    if sums is not None:
+        for c in range(sums.shape[0]):
+            sums[c] = 0.0
+        off = carray(_stack(dims, 1, np.float64), d)
+        for c in range(d):
+            off[c] = 0.0
     for p in range(s.shape[0]):
         for c in range(d):
             s[p, c] = v[p, c]
         s[p, d] = clock
+        if sums is not None:
+            if full:
+                _tally_add(sums, s, p, d, clock, 1.0, off)
+            else:
+                _tally_add_T(sums, s, p, d, clock)
 
 
 @njit(cache=True, inline="always")
@@ -1127,6 +1154,40 @@ def conditional_flux(s, dims, t, F, gamma, xi2):
     """``conditional_moments`` and the heat flux: (T, <v^4>, <|v|^2 v_x / 2>), from
     E[|v|^2 v_x] = e v_x (e^2 |v|^2 + (d + 2) var) (dsmc/heatflux.py)."""
     return _conditional(s, dims, t, F, gamma, xi2, True)
+
+
+@njit(cache=True)
+def conditional_T(s, dims, t, F, gamma, xi2):
+    """The T of ``conditional_flux`` alone, with the same changes to the state (the mean of the stored
+    velocities removed, the clocks rebased with drag) and the same number, in two passes instead of three
+    (the subtraction of the mean and the sum of T in one)."""
+    n = s.shape[0]
+    d = len(dims)
+    mean = carray(_stack(dims, 1, np.float64), d)
+    for c in range(d):
+        mean[c] = 0.0
+    for p in range(n):
+        for c in range(d):
+            mean[c] += s[p, c]
+    for c in range(d):
+        mean[c] /= n
+    cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
+    s2 = 0.0
+    for p in range(n):
+        ww = 0.0
+        for c in range(d):
+            s[p, c] -= mean[c]
+            ww += s[p, c] * s[p, c]
+        if gamma > 0.0:
+            e = F * s[p, d]
+            s[p, d] = e
+            e2 = e * e
+            var = cvar * max(0.0, (1.0 - e) * (1.0 + e))
+        else:
+            e2 = 1.0
+            var = cvar * max(0.0, t - s[p, d])
+        s2 += e2 * ww + d * var
+    return s2 / (n * d)
 
 
 @njit(cache=True)

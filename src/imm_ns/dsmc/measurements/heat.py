@@ -157,10 +157,14 @@ class Heat(Measurement):
         from imm_ns.dsmc.measurements.heat_states import couple, spread_uniforms, typed_state
         p = self.params
         small = SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0)
-        for tally in (None, "T", "flux"):
-            Gas(small, 0, crn=True, tally=tally).warmup()
         from imm_ns.dsmc.gas import chunk_pair
-        chunk_pair(Gas(small, 0, crn=True, tally="flux"), Gas(small, 0, crn=True, tally="flux"), 1.0, 1)
+        w = np.random.default_rng(0).standard_normal((1000, p.d))
+        for tally in (None, "T", "flux"):            # every kernel of the heat runs (numba compiles on first use)
+            g = Gas(small, 0, v=w, crn=True, tally=tally)
+            g.warmup()
+            g.temperature()
+            g.flux()
+        chunk_pair(Gas(small, 0, v=w, crn=True, tally="flux"), Gas(small, 0, v=w, crn=True, tally="flux"), 1.0, 1)
         v = np.ones((1, 4, p.d))
         typed_state(v, np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(4), np.ones(4))
         couple(v[0], v[0])

@@ -28,9 +28,17 @@ class Relaxing:
     running sums (``tally`` "flux", or "T": T alone, m4 and qx NaN; with drag: the same numbers as the
     pass over N, to rounding), or by that pass (``tally`` None: cheaper where measurements are rare)."""
 
-    def __init__(self, p, v, seed, bath_of=None, tally=None):
+    def __init__(self, p, v, seed, bath_of=None, tally=None, flux=True):
         self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of, tally=tally)
-        self.T, self.m4, self.qx = self.g.flux()
+        self.flux = flux
+        self.measure()
+
+    def measure(self):
+        """T, <v^4> and qx now (``flux`` False: T alone, by the cheaper Gas.temperature; m4, qx NaN)."""
+        if self.flux:
+            self.T, self.m4, self.qx = self.g.flux()
+        else:
+            self.T, self.m4, self.qx = self.g.temperature(), math.nan, math.nan
 
     @property
     def t(self):
@@ -49,7 +57,7 @@ class Relaxing:
         the last measured one) or the given ``rate``; then measure. Returns the new time."""
         rate = self.schedule(self.T if T is None else T) if rate is None else rate
         self.g.chunk(rate, max(1, int(round(rate * duration))))
-        self.T, self.m4, self.qx = self.g.flux()
+        self.measure()
         return self.g.t
 
     def velocities(self):
@@ -60,8 +68,8 @@ def advance_pair(a, b, duration, rate):
     """``a.advance(duration, rate=rate)`` and ``b.advance(duration, rate=rate)`` in one pass of the event
     loop (:func:`~imm_ns.dsmc.gas.chunk_pair`: the same numbers), then both measured."""
     chunk_pair(a.g, b.g, rate, max(1, int(round(rate * duration))))
-    for r in (a, b):
-        r.T, r.m4, r.qx = r.g.flux()
+    a.measure()
+    b.measure()
 
 
 def steady_temperature(p):
@@ -89,7 +97,7 @@ def capture(p, v, seed, T_target, start=6.0, dt=0.02, t_max=60.0):
         raise ValueError("target equals the steady temperature")
     T0 = T_target + math.copysign(max(abs(gap) * start, 0.05 * T_target), gap)
     T0 = max(T0, 0.1 * T_target)
-    g = Relaxing(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed, tally="T")
+    g = Relaxing(p, v * math.sqrt(T0 / float(np.mean(v * v))), seed, tally="T", flux=False)
     nu_T = collision_frequency(p.model, p.d, p.q, T_target)
     while (g.T - T_target) * gap > 0:
         check_stop()
@@ -182,7 +190,7 @@ def steady_base(p, seed, t_warm=8.0):
     Returns (velocities, collisions). Each replica has its own (independent) base."""
     rng = np.random.Generator(np.random.PCG64([seed, 7]))
     v = rng.standard_normal((p.particles, p.d))
-    g = Relaxing(p, v - v.mean(axis=0), seed)
+    g = Relaxing(p, v - v.mean(axis=0), seed, flux=False)
     nu = collision_frequency(p.model, p.d, p.q, 1.0)
     while g.t * nu < t_warm:
         check_stop()
@@ -193,7 +201,7 @@ def steady_base(p, seed, t_warm=8.0):
 def steady_shape(p, v, seed, xi, t_relax=5.0):
     """Velocities of a steady state of the parameters ``p`` but xi*_s = ``xi`` (its own bath, T_s = 1),
     relaxed for t_relax from the sample ``v``, rescaled to T = 1 exactly. Returns (velocities, collisions)."""
-    g = Relaxing(p, v, seed, bath_of=replace(p, xi=float(xi)))
+    g = Relaxing(p, v, seed, bath_of=replace(p, xi=float(xi)), flux=False)
     nu = collision_frequency(p.model, p.d, p.q, 1.0)
     while g.t * nu < t_relax:
         check_stop()
