@@ -1094,15 +1094,60 @@ def load_state(s, dims, v, clock, sums=None, full=True):
         off = carray(_stack(dims, 1, np.float64), d)
         for c in range(d):
             off[c] = 0.0
+    uniform = False
+    if sums is not None:
+        uniform = full and clock == 1.0     # every clock 1: the sums of each weight G^k are the same monomial sums
+    T = d * (d + 1) // 2
+    nf = float(s.shape[0])
+    mono = carray(_stack(dims, 12, np.float64), 12 * d)        # sum v_c, v_x v_c, |v|^2, |v|^2 v_c, v_a v_b, |v|^4
+    for c in range(12 * d):
+        mono[c] = 0.0
     for p in range(s.shape[0]):
         for c in range(d):
             s[p, c] = v[p, c]
         s[p, d] = clock
-        if sums is not None:
+        if uniform:
+            ww = 0.0
+            for c in range(d):
+                ww += s[p, c] * s[p, c]
+            vx = s[p, 0]
+            h = ww * vx
+            mono[3 * d] += ww
+            mono[3 * d + 1] += h
+            mono[3 * d + 2] += ww * ww
+            o = 3 * d + 3
+            for c in range(d):
+                x = s[p, c]
+                mono[c] += x
+                mono[d + c] += vx * x
+                mono[2 * d + c] += ww * x
+                for k in range(c, d):
+                    mono[o] += x * s[p, k]
+                    o += 1
+        elif sums is not None:
             if full:
                 _tally_add(sums, s, p, d, clock, 1.0, off)
             else:
                 _tally_add_T(sums, s, p, d, clock)
+    if uniform:                          # the layout of _tally_add (G = 1: each weight's sum is the plain sum)
+        sums[d] = nf
+        sums[d + 1] = mono[0]
+        sums[d + 2] = nf
+        sums[2 * d + 3] = mono[3 * d]
+        sums[2 * d + 4] = nf
+        sums[4 * d + 5] = mono[3 * d]
+        sums[4 * d + 6] = mono[3 * d + 1]
+        sums[4 * d + 7] = nf
+        sums[6 * d + 8 + T] = mono[3 * d + 2]
+        for c in range(d):
+            sums[c] = mono[c]
+            sums[d + 3 + c] = mono[c]
+            sums[2 * d + 5 + c] = mono[c]
+            sums[3 * d + 5 + c] = mono[d + c]
+            sums[4 * d + 8 + c] = mono[c]
+            sums[5 * d + 8 + T + c] = mono[2 * d + c]
+        for k in range(T):
+            sums[5 * d + 8 + k] = mono[3 * d + 3 + k]
 
 
 @njit(cache=True, inline="always")
