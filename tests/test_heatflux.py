@@ -245,3 +245,52 @@ def test_conditional_flux_is_the_mean_over_the_ou_transition(gamma):
     mean, se = rows.mean(0), rows.std(0, ddof=1) / math.sqrt(M)      # se of the flux: ~0.002
     for got, m_, e_ in zip((T, m4, q), mean, se):
         assert abs(got - m_) < 4 * e_, (T, m4, q, mean, se)
+
+
+@pytest.mark.parametrize("model,d,tally", [("imm", 3, "flux"), ("imm", 2, "T"), ("ihs", 3, "flux"), ("ihs", 2, "T")])
+def test_running_sums_give_the_pass_over_n(model, d, tally):
+    """Gas ``tally``: the O(1) measurement from the event loop's running sums is the v6 pass over N (the mean of
+    the stored velocities removed lazily through an offset, then the conditional moments at t), to rounding;
+    the particles, clocks, streams and counters stay those of the gas without sums."""
+    from imm_ns.dsmc.gas import Gas
+    p = SimParams(model, d, 0.5, 1.0, 0.5, 0.5, particles=4000, seed=3)
+    rng = np.random.default_rng(1)
+    v = rng.standard_normal((p.particles, d))
+    v[:, 0] += 0.04
+    a, b = Gas(p, 5, v=v, crn=True), Gas(p, 5, v=v, crn=True, tally=tally)
+    ra, rb = np.array(a.flux()), np.array(b.flux() if tally == "flux" else (b.temperature(), 0, 0))
+    for _ in range(40):
+        rate = a.schedule(ra[0])[0]
+        a.gmax = b.gmax = max(a.gmax, b.gmax)
+        a.chunk(rate, 100)
+        b.chunk(rate, 100)
+        ra = np.array(a.flux())
+        rb = np.array(b.flux() if tally == "flux" else (b.temperature(), 0, 0))
+        k = 3 if tally == "flux" else 1
+        np.testing.assert_allclose(rb[:k], ra[:k], rtol=1e-9, atol=1e-13)
+    off = b.sums[-d:]
+    np.testing.assert_allclose(b.s[:, :d] - off, a.s[:, :d], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(b.F * b.s[:, d], a.F * a.s[:, d], rtol=1e-13)
+    assert (a.collisions, a.attempts, a.t) == (b.collisions, b.attempts, b.t) and np.array_equal(a.st, b.st)
+
+
+@pytest.mark.parametrize("model,d", [("imm", 3), ("ihs", 2)])
+def test_pair_chunk_is_two_chunks(model, d):
+    """kernel.pair_chunk (each draw once for the +eps and -eps states) gives exactly the states of two chunks."""
+    from imm_ns.dsmc.gas import Gas, chunk_pair
+    p = SimParams(model, d, 0.5, 1.0, 0.5, 0.5, particles=3000, seed=3)
+    rng = np.random.default_rng(2)
+    v = rng.standard_normal((p.particles, d))
+    w = v * (1 + 0.05 * (rng.random(len(v)) < 0.3))[:, None]
+    gs = [Gas(p, 9, v=x, crn=True, tally="flux") for x in (v, w, v, w)]
+    for _ in range(10):
+        rate = gs[0].schedule(1.0)[0]
+        for g in gs:
+            g.gmax = max(h.gmax for h in gs)
+        chunk_pair(gs[0], gs[1], rate, 300)
+        gs[2].chunk(rate, 300)
+        gs[3].chunk(rate, 300)
+        for a, b in ((gs[0], gs[2]), (gs[1], gs[3])):
+            assert np.array_equal(a.s, b.s) and np.array_equal(a.sums, b.sums) and np.array_equal(a.st, b.st)
+            assert (a.t, a.F, a.collisions, a.exceed, a.gmax) == (b.t, b.F, b.collisions, b.exceed, b.gmax)
+            assert a.flux() == b.flux()
