@@ -29,10 +29,12 @@ state then has one more column, ``s[p, d + 1]`` = t_p (the shear term needs tau 
 Running moment sums (compile-time option ``sums``, the heat-flux runs; docs/dsmc_heatflux.md section 6):
 given its stored velocity v and clock G, a particle's velocity at time t is Gaussian with mean e v and
 variance var = cvar (1 - e^2) per component, e = F G, so its conditional moments are polynomials in
-F and G; their sums over the particles are combinations of ``tally_size(d)`` running sums of
-G^k v-products (``_tally``), which the loop updates when it moves particles i and j (old contributions
-out, new in). ``tally_moments`` turns them into the central T, <|V|^4> and heat flux in O(1) -- the
-same numbers as ``conditional_flux`` on a copy centred at the mean velocity at t, without a pass over N.
+F and G; their sums over the particles are combinations of running sums of G^k v-monomials
+(``_tally_add``, closed under a shift of v), which the loop updates when it moves particles i and j (old
+contributions out, new in; ``lite``: the sums of T alone). The particle's velocity is s[p, :d] - O, O the
+offset at the end of the array. ``tally_measure`` gives the numbers of ``conditional_flux`` (the mean of
+the stored velocities removed, then the conditional moments at t) in O(1), the removal applied lazily
+(O += delta, the sums shifted in closed form). ``pair_chunk``: two such states with the same draws.
 """
 from __future__ import annotations
 
