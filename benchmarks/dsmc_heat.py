@@ -4,8 +4,9 @@
         the 14 IMM validation points (dsmc/measurements/heat.py: validation_points) against (5.15), (5.16), cached (shipped
         results: --cache src/imm_ns/data/dsmc regenerates them), with the z rule of the a2 validation;
     python benchmarks/dsmc_heat.py
-        time to kappa* +- 2 % (1 sigma) at IMM d = 3, alpha = 0.5, xi*_s = 1, and collisions per second of
-        the relaxation runs against the a2 kernel in the same run (ratio, not an absolute time).
+        time to kappa* +- 1 % (1 sigma; issue 19 item 3: <= 60 s) at IMM d = 3, alpha = 0.5, xi*_s = 1, N = 1e5,
+        extrapolated from 24 replicas, and collisions per second of the heat-flux runs against the a2 kernel in
+        the same run (ratio, not an absolute time; target >= 0.6).
 """
 import argparse
 import math
@@ -74,9 +75,9 @@ def ihs_report(folder):
         print("| " + " | ".join(row) + " |")
 
 
-def benchmark(R=12):
+def benchmark(R=24):
     """Collisions per second of the heat-flux runs against the a2 loop, measured in the same run, and the
-    time to kappa* +- 2 % extrapolated from R replicas."""
+    time to kappa* +- 1 % (and 2 %) extrapolated from R replicas."""
     from imm_ns.dsmc.measurements import A2, Heat
     from imm_ns.dsmc.params import SimParams
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=100_000, seed=5)
@@ -87,7 +88,7 @@ def benchmark(R=12):
     while time.perf_counter() - t0 < 3:
         sim.step()
     base = sim.collisions / (time.perf_counter() - t0)
-    h = Heat(p, {"replicas": 16})
+    h = Heat(p, {"replicas": max(16, R)})
     h.start()
     h.warmup()
     for _ in range(R):
@@ -95,12 +96,14 @@ def benchmark(R=12):
     (k, _, _), err, _ = h.estimate()
     wall = sum(h.walls)
     rel = err[0] / k
-    need = R * (rel / 0.02) ** 2
     rate = h.collisions / wall
     print(f"a2 kernel: {base:.3e} collisions/s; heat-flux runs (captures, relaxation pairs, measurements every "
-          f"0.05/nu): {rate:.3e} collisions/s = {rate / base:.2f} x the a2 kernel")
-    print(f"kappa* = {k:.4f} +- {err[0]:.4f} ({100 * rel:.2f} %) with {R} replicas of N = 1e5 in {wall:.1f} s; "
-          f"+-2 % needs {need:.1f} replicas: {wall * max(need, 1) / R:.1f} s (target <= 60 s)")
+          f"0.05/nu): {rate:.3e} collisions/s = {rate / base:.2f} x the a2 kernel (target >= 0.6)")
+    line = f"kappa* = {k:.4f} +- {err[0]:.4f} ({100 * rel:.2f} %) with {R} replicas of N = 1e5 in {wall:.1f} s"
+    for target in (0.02, 0.01):
+        need = R * (rel / target) ** 2
+        line += f"; +-{100 * target:g} % needs {need:.1f} replicas: {wall * max(need, 1) / R:.1f} s"
+    print(line + " (target: +-1 % in <= 60 s)")
 
 
 if __name__ == "__main__":

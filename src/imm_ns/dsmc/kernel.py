@@ -396,6 +396,21 @@ def _ou_shear(s, p, t, F, Finv, gamma, xi2, cvar, noise, off, d, a):
 
 
 @njit(cache=True, inline="always")
+def _ou_off(s, p, F, Finv, xi2, cvar, noise, off, d, O):
+    """``_ou`` with drag for a row that holds v + O (the ``sums`` option's lazily applied offset): v e + sd N
+    stored as (v + O) e + sd N + (1 - e) O. Sets the clock (G_p = 1/F)."""
+    e = F * s[p, d]
+    if xi2 > 0.0:
+        sd = math.sqrt(cvar * max(0.0, (1.0 - e) * (1.0 + e)))
+        for c in range(d):
+            s[p, c] = s[p, c] * e + sd * noise[off + c] + (1.0 - e) * O[c]
+    else:
+        for c in range(d):
+            s[p, c] = s[p, c] * e + (1.0 - e) * O[c]
+    s[p, d] = Finv
+
+
+@njit(cache=True, inline="always")
 def _pair(S, n):
     i, S = index(S, n)
     j, S = index(S, n - 1)
@@ -439,8 +454,8 @@ def _tally_count_jit(d):
 
 
 @njit(cache=True, inline="always")
-def _tally_add(acc, s, p, d, G, sign, off):
-    """Add (sign 1) or take out (sign -1) the terms of particle p (velocity s[p, :d] - off, clock G)."""
+def _tally_add(acc, s, p, d, G, sign):
+    """Add (sign 1) or take out (sign -1) the terms of particle p (its row s[p, :d] as stored, clock G)."""
     g2 = G * G
     g1 = sign * G
     g3 = sign * g2 * G
@@ -448,9 +463,9 @@ def _tally_add(acc, s, p, d, G, sign, off):
     g2 = sign * g2
     ww = 0.0
     for c in range(d):
-        x = s[p, c] - off[c]
+        x = s[p, c]
         ww += x * x
-    vx = s[p, 0] - off[0]
+    vx = s[p, 0]
     T = d * (d + 1) // 2
     acc[d] += g1
     acc[d + 1] += g1 * vx
@@ -465,7 +480,7 @@ def _tally_add(acc, s, p, d, G, sign, off):
     h4 = g4 * ww
     o = 5 * d + 8
     for c in range(d):
-        x = s[p, c] - off[c]
+        x = s[p, c]
         acc[c] += sign * x
         acc[d + 3 + c] += g2 * x
         acc[2 * d + 5 + c] += g3 * x
@@ -474,7 +489,7 @@ def _tally_add(acc, s, p, d, G, sign, off):
         acc[5 * d + 8 + T + c] += h4 * x
         gx = g4 * x
         for k in range(c, d):
-            acc[o] += gx * (s[p, k] - off[k])
+            acc[o] += gx * s[p, k]
             o += 1
 
 
@@ -557,12 +572,12 @@ def _tally_add_T(acc, s, p, d, G):
 
 
 @njit(cache=True, inline="always")
-def _tally_all(s, d, acc, off):
+def _tally_all(s, d, acc):
     """The running sums from scratch (one pass over the particles; the offset entries untouched)."""
     for c in range(_tally_count_jit(d)):
         acc[c] = 0.0
     for p in range(s.shape[0]):
-        _tally_add(acc, s, p, d, s[p, d], 1.0, off)
+        _tally_add(acc, s, p, d, s[p, d], 1.0)
 
 
 @njit(cache=True)
@@ -580,19 +595,21 @@ def tally_rebase(s, dims, F, sums):
             s[p, d] *= F
     for c in range(d):
         sums[K + c] = 0.0
-    _tally_all(s, d, sums, sums[K:])
+    _tally_all(s, d, sums)
 
 
 @njit(cache=True)
 def tally_measure(sums, dims, n, F, gamma, xi2, full):
     """The measurement of ``conditional_flux`` (heat-flux version 6) in O(1) from the running sums: the
-    mean delta of the stored velocities is removed from every particle (lazily: O += delta, the sums
-    shifted in closed form), then (T, <v^4>, <|v|^2 v_x / 2>) are the conditional expectations at time t
-    (e_p = F G_p, var_p = xi2 / (2 gamma) (1 - e_p^2)) of the shifted stored velocities w_p = v_p - delta:
-    T = sum (e^2 |w|^2 + d var) / (n d), <v^4> = sum (e^4 |w|^4 + 2 (d+2) e^2 |w|^2 var + d (d+2) var^2) / n,
-    q_x = sum e w_x (e^2 |w|^2 + (d+2) var) / (2 n). The clocks are not rebased (the product F G is what
-    ``conditional_flux`` leaves, up to rounding). Drag required. ``full`` False: the sums kept by
-    exact_chunk's ``lite`` option, T alone (the other two NaN)."""
+    mean delta of the stored velocities is removed from every particle, then (T, <v^4>, <|v|^2 v_x / 2>)
+    are the conditional expectations at time t (e_p = F G_p, var_p = xi2 / (2 gamma) (1 - e_p^2)) of the
+    shifted stored velocities w_p: T = sum (e^2 |w|^2 + d var) / (n d),
+    <v^4> = sum (e^4 |w|^4 + 2 (d+2) e^2 |w|^2 var + d (d+2) var^2) / n, q_x = sum e w_x (e^2 |w|^2 + (d+2) var) / (2 n).
+    The rows hold r_p = v_p + O and the sums are over r (``_tally_add``), so w_p = r_p - Delta with
+    Delta = O + delta = the mean of the rows: the moments are the sums' polynomials evaluated at the shift
+    Delta, and the removal itself is the new offset O = Delta (nothing else changes). The clocks are not
+    rebased (the product F G is what ``conditional_flux`` leaves, up to rounding). Drag required.
+    ``full`` False: the sums kept by exact_chunk's ``lite`` option, T alone (the other two NaN)."""
     d = len(dims)
     T = d * (d + 1) // 2
     K = _tally_count_jit(d)
@@ -603,25 +620,20 @@ def tally_measure(sums, dims, n, F, gamma, xi2, full):
     for k in range(d):
         dl[k] = a[k] / n
         d2 += dl[k] * dl[k]
+        a[K + k] = dl[k]
     dx = dl[0]
+    F2 = F * F
+    S2 = a[d + 2]
+    dS2v = 0.0
+    for k in range(d):
+        dS2v += dl[k] * a[d + 3 + k]
+    A2w = a[2 * d + 3] - 2.0 * dS2v + d2 * S2
+    s2 = F2 * A2w + d * c * (n - F2 * S2)
     if not full:                                          # T alone (the sums of exact_chunk's ``lite``)
-        dS2v = 0.0
-        for k in range(d):
-            dS2v += dl[k] * a[d + 3 + k]
-        S2 = a[d + 2]
-        A2w = a[2 * d + 3] - 2.0 * dS2v + d2 * S2
-        for k in range(d):
-            a[k] -= n * dl[k]
-            a[d + 3 + k] -= dl[k] * S2
-            a[K + k] += dl[k]
-        a[2 * d + 3] = A2w
-        F2 = F * F
-        return (F2 * A2w + d * c * (n - F2 * S2)) / (n * d), math.nan, math.nan
+        return s2 / (n * d), math.nan, math.nan
     S1, S1x = a[d], a[d + 1]
-    S2, S2w = a[d + 2], a[2 * d + 3]
     S3, S3w, S3wx = a[2 * d + 4], a[4 * d + 5], a[4 * d + 6]
     S4, S4ww = a[4 * d + 7], a[6 * d + 8 + T]
-    dS2v = 0.0
     dS3v = 0.0
     dS3xv = 0.0
     dS4v = 0.0
@@ -630,7 +642,6 @@ def tally_measure(sums, dims, n, F, gamma, xi2, full):
     dS4vvd = 0.0
     o = 5 * d + 8
     for k in range(d):
-        dS2v += dl[k] * a[d + 3 + k]
         dS3v += dl[k] * a[2 * d + 5 + k]
         dS3xv += dl[k] * a[3 * d + 5 + k]
         dS4v += dl[k] * a[4 * d + 8 + k]
@@ -644,51 +655,15 @@ def tally_measure(sums, dims, n, F, gamma, xi2, full):
             else:
                 dS4vvd += 2.0 * dl[k] * dl[m] * q
     S3vx = a[2 * d + 5]
-    # shifted sums (w = v - delta)
     A1x = S1x - dx * S1
-    A2w = S2w - 2.0 * dS2v + d2 * S2
     A3x = S3vx - dx * S3
-    A3w = S3w - 2.0 * dS3v + d2 * S3
     A3wx = S3wx - 2.0 * dS3xv + d2 * S3vx - dx * S3w + 2.0 * dx * dS3v - dx * d2 * S3
     A4w = S4w - 2.0 * dS4v + d2 * S4
     A4ww = S4ww - 4.0 * dS4wv + 4.0 * dS4vvd + 2.0 * d2 * S4w - 4.0 * d2 * dS4v + d2 * d2 * S4
-    F2 = F * F
     F3 = F2 * F
     F4 = F2 * F2
-    s2 = F2 * A2w + d * c * (n - F2 * S2)
     s4 = F4 * A4ww + 2.0 * (d + 2) * c * (F2 * A2w - F4 * A4w) + d * (d + 2) * c * c * (n - 2.0 * F2 * S2 + F4 * S4)
     qq = 0.5 * (F3 * A3wx + (d + 2) * c * (F * A1x - F3 * A3x))
-    # the state shifted: v -> v - delta for every particle (new sums from the old ones)
-    nv = carray(_stack(dims, 12, np.float64), 12 * d)      # S4vv new values (T <= 12 d)
-    o = 5 * d + 8
-    for k in range(d):
-        for m in range(k, d):
-            nv[o - 5 * d - 8] = a[o] - dl[k] * a[4 * d + 8 + m] - dl[m] * a[4 * d + 8 + k] + dl[k] * dl[m] * S4
-            o += 1
-    for k in range(d):                                    # S4wv_k: sum G^4 |w|^2 w_k
-        s4vv_k = 0.0                                      # sum_a delta_a S4vv_{a k}
-        for m in range(d):
-            lo = min(k, m)
-            hi = max(k, m)
-            idx = 5 * d + 8 + lo * d - lo * (lo - 1) // 2 + (hi - lo)
-            s4vv_k += dl[m] * a[idx]
-        S4vk = a[4 * d + 8 + k]
-        a[5 * d + 8 + T + k] += -2.0 * s4vv_k + d2 * S4vk - dl[k] * S4w + 2.0 * dl[k] * dS4v - dl[k] * d2 * S4
-    for k in range(d):
-        a[3 * d + 5 + k] += -dx * a[2 * d + 5 + k] - dl[k] * S3vx + dx * dl[k] * S3
-    for k in range(T):
-        a[5 * d + 8 + k] = nv[k]
-    for k in range(d):
-        a[k] -= n * dl[k]
-        a[d + 3 + k] -= dl[k] * S2
-        a[2 * d + 5 + k] -= dl[k] * S3
-        a[4 * d + 8 + k] -= dl[k] * S4
-        a[K + k] += dl[k]
-    a[d + 1] = A1x
-    a[2 * d + 3] = A2w
-    a[4 * d + 5] = A3w
-    a[4 * d + 6] = A3wx
-    a[6 * d + 8 + T] = A4ww
     return s2 / (n * d), s4 / n, qq / n
 
 
@@ -784,14 +759,12 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
                     if F < 1e-16:                         # G^4 must stay finite: rebase, sums from scratch
                         _rebase(s, F, d)
                         F = 1.0
-                        _tally_all(s, d, acc, off)
-                    Gi = s[i, d]                          # i and j before the move (actual velocities:
-                    Gj = s[j, d]                          # the offset applied), for _tally_pair
+                        _tally_all(s, d, acc)
+                    Gi = s[i, d]                          # i and j before the move, for _tally_pair
+                    Gj = s[j, d]
                     for c in range(d):
-                        oi[c] = s[i, c] - off[c]
-                        oj[c] = s[j, c] - off[c]
-                        s[i, c] = oi[c]
-                        s[j, c] = oj[c]
+                        oi[c] = s[i, c]
+                        oj[c] = s[j, c]
                 if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
                     _rebase(s, F, d)
                     F = 1.0
@@ -802,6 +775,9 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             if shear is not None:
                 _ou_shear(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d, shear)
                 _ou_shear(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d, shear)
+            elif sums is not None:                        # rows hold v + O: the OU map of v, O added back
+                _ou_off(s, i, F, Finv, xi2, cvar, z, 0, d, off)
+                _ou_off(s, j, F, Finv, xi2, cvar, z, d, d, off)
             else:
                 _ou(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d)
                 _ou(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d)
@@ -820,9 +796,6 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             if w * gmax >= gn:
                 if sums is not None:                      # moved by the bath, not collided
                     _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, lite is None)
-                    for c in range(d):
-                        s[i, c] += off[c]
-                        s[j, c] += off[c]
                 continue                                  # rejected attempt (thinning)
             if gn > gmax:
                 exceed += 1
@@ -856,9 +829,6 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             s[j, c] += dv
         if sums is not None:                              # i and j moved: offset back, new terms in
             _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, lite is None)
-            for c in range(d):
-                s[i, c] += off[c]
-                s[j, c] += off[c]
         coll += 1
     if sums is not None:
         for c in range(nsum):
@@ -877,12 +847,10 @@ def _pair_move(s, acc, off, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ih
     Gi = s[i, d]
     Gj = s[j, d]
     for c in range(d):
-        oi[c] = s[i, c] - off[c]
-        oj[c] = s[j, c] - off[c]
-        s[i, c] = oi[c]
-        s[j, c] = oj[c]
-    _ou(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d)
-    _ou(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d)
+        oi[c] = s[i, c]
+        oj[c] = s[j, c]
+    _ou_off(s, i, F, Finv, xi2, cvar, z, 0, d, off)
+    _ou_off(s, j, F, Finv, xi2, cvar, z, d, d, off)
     gg = 0.0
     for c in range(d):
         g[c] = s[i, c] - s[j, c]
@@ -926,9 +894,6 @@ def _pair_move(s, acc, off, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ih
             s[i, c] -= dv
             s[j, c] += dv
     _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, True)
-    for c in range(d):
-        s[i, c] += off[c]
-        s[j, c] += off[c]
     return collided, exceeded, gn
 
 
@@ -1004,8 +969,8 @@ def pair_chunk(sa, sb, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax
             _rebase(sa, F, d)
             _rebase(sb, F, d)
             F = 1.0
-            _tally_all(sa, d, acc_a, off_a)
-            _tally_all(sb, d, acc_b, off_b)
+            _tally_all(sa, d, acc_a)
+            _tally_all(sb, d, acc_b)
         Finv = 1.0 / F
         if xi2 > 0.0:
             for c in range(2 * d):
@@ -1093,9 +1058,6 @@ def load_state(s, dims, v, clock, sums=None, full=True):
     if sums is not None:
         for c in range(sums.shape[0]):
             sums[c] = 0.0
-        off = carray(_stack(dims, 1, np.float64), d)
-        for c in range(d):
-            off[c] = 0.0
     uniform = False
     if sums is not None:
         uniform = full and clock == 1.0     # every clock 1: the sums of each weight G^k are the same monomial sums
@@ -1128,7 +1090,7 @@ def load_state(s, dims, v, clock, sums=None, full=True):
                     o += 1
         elif sums is not None:
             if full:
-                _tally_add(sums, s, p, d, clock, 1.0, off)
+                _tally_add(sums, s, p, d, clock, 1.0)
             else:
                 _tally_add_T(sums, s, p, d, clock)
     if uniform:                          # the layout of _tally_add (G = 1: each weight's sum is the plain sum)
