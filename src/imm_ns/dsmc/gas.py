@@ -52,13 +52,15 @@ class Gas:
     streams seeded ``seed``. ``shear``: a shear rate a (uniform shear flow), else None. ``crn``: draw the
     same random numbers on every attempt, accepted or not (runs differenced with common random numbers).
     ``v``: initial velocities (copied; default: a Maxwellian at T = 1 from PCG64(seed), mean removed).
+    ``state``: instead of ``v``, an (n, d+1) array from :func:`particle_state` whose velocity columns hold
+    the initial velocities: used as the gas's own state (no copy; its clocks are set).
     ``tally``: None, "flux" or "T": keep the running moment sums of the kernel's ``sums`` option (drag
     required, no shear; ignored without drag), so that :meth:`flux` costs O(1): the same measurement as
     without, the mean of the stored velocities removed from every particle (lazily, through an offset)
     and the conditional moments at t (kernel.tally_measure); "T": the sums of T alone (a cheaper loop;
     <v^4> and the flux NaN)."""
 
-    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None, tally=None):
+    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None, tally=None, state=None):
         self.p = p
         self.d = d = p.d
         self.gamma, self.xi2 = thermostat(p if bath_of is None else bath_of)
@@ -67,12 +69,17 @@ class Gas:
         self.dims = kernel.dims(d)
         self.rng = np.random.Generator(np.random.PCG64(seed))     # initial state; the split scheme's numbers
         self.st = seed_state(seed, 8)                                # the event loop's two streams
+        own = state is not None                   # a prepared particle state (rows v, clock), taken over
+        if own:
+            if state.shape != (len(state), d + 1) or state.dtype != np.float64 or v is not None or shear is not None:
+                raise ValueError("state: a particle_state array of the gas's d, without v or shear")
+            v = state[:, :d]
         fresh = v is None
         if fresh:
             v = self.rng.standard_normal((p.particles, d))           # Maxwellian at T = 1
         n = len(v)
         self.n = n
-        self.s = particle_state(n, d) if self.shear is None else shear_state(n, d)
+        self.s = state if own else (particle_state(n, d) if self.shear is None else shear_state(n, d))
         clock = 1.0 if self.gamma > 0 else 0.0                       # every clock at t = 0
         if tally not in (None, "T", "flux"):
             raise ValueError(f"tally: None, 'T' or 'flux'; got {tally!r}")

@@ -165,6 +165,10 @@ class Heat(Measurement):
             g.temperature()
             g.flux()
         chunk_pair(Gas(small, 0, v=w, crn=True, tally="flux"), Gas(small, 0, v=w, crn=True, tally="flux"), 1.0, 1)
+        from imm_ns.dsmc.gas import particle_state
+        st = particle_state(1000, p.d)
+        typed_state(w[None], np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(1000), np.ones(1000), out=st[:, : p.d])
+        Gas(small, 0, crn=True, tally="flux", state=st).flux()
         v = np.ones((1, 4, p.d))
         typed_state(v, np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(4), np.ones(4))
         couple(v[0], v[0])

@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from imm_ns.dsmc import kernel
-from imm_ns.dsmc.gas import Gas, chunk_pair
+from imm_ns.dsmc.gas import Gas, chunk_pair, particle_state
 from imm_ns.dsmc.params import collision_frequency, theory, thermostat
 from imm_ns.dsmc.stop import check_stop
 from imm_ns.dsmc.measurements.heat_theory import shape_weights, theta_q
@@ -28,8 +28,8 @@ class Relaxing:
     running sums (``tally`` "flux", or "T": T alone, m4 and qx NaN; with drag: the same numbers as the
     pass over N, to rounding), or by that pass (``tally`` None: cheaper where measurements are rare)."""
 
-    def __init__(self, p, v, seed, bath_of=None, tally=None, flux=True):
-        self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of, tally=tally)
+    def __init__(self, p, v, seed, bath_of=None, tally=None, flux=True, state=None):
+        self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of, tally=tally, state=state)
         self.flux = flux
         self.measure()
 
@@ -163,8 +163,10 @@ def spread_uniforms(vx, rng):
 def relax_pair(p, v_pos, v_neg, seed, t_end, dt):
     """P(s) = (q+(s) - q-(s)) / 2 at s = 0, dt, ..., t_end (units 1/nu_s) of the two states relaxing
     under the ordinary dynamics with common random numbers (the same streams; the attempt rate of
-    both follows their mean temperature). Divided by eps by the caller."""
-    a, b = Relaxing(p, v_pos, seed, tally="flux"), Relaxing(p, v_neg, seed, tally="flux")
+    both follows their mean temperature). Divided by eps by the caller. ``v_pos``, ``v_neg``: velocities,
+    or (n, d+1) particle states (gas.particle_state) whose velocity columns hold them, taken over."""
+    own = v_pos.shape[1] == p.d + 1
+    a, b = (Relaxing(p, None if own else v, seed, tally="flux", state=v if own else None) for v in (v_pos, v_neg))
     out = [(a.qx - b.qx) / 2]
     m4 = [(a.m4 - b.m4) / 2]
     times = [0.0]
@@ -210,7 +212,7 @@ def steady_shape(p, v, seed, xi, t_relax=5.0):
     return w / math.sqrt(float(np.mean(_sq(w)) / p.d)), g.collisions
 
 
-def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False):
+def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False, out=None):
     """A state f0 + eps X from coupled populations ("types"): types[k][i] is site i's particle of
     population g_k, all with the same direction (``couple``). Site i takes type k with probability
     w_k (1 + c_k eps v_x(i, 0)) (type 0 the reference; sum_k w_k c_k = 0, so these add up to 1), and
@@ -224,11 +226,12 @@ def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False):
     reflections out of the typed states with large c (they are used with one type, where they are exact). ``u``, ``u2``: uniforms per site, common to the +eps
     and -eps states, so that the two differ only where a site's type differs (by a small speed
     difference) or where a reflection differs. ``types``: a list of (m, d) arrays or one (K, m, d) array.
-    One compiled pass over the sites (kernel.typed_sites: the numbers of the NumPy form of version 6)."""
+    One compiled pass over the sites (kernel.typed_sites: the numbers of the NumPy form of version 6).
+    ``out``: an (m, d) array (or view, e.g. the velocity columns of a particle state) to write into."""
     pops = types if isinstance(types, np.ndarray) and types.ndim == 3 else np.stack(types)
     pops = np.ascontiguousarray(pops, dtype=np.float64)
     K, m, d = pops.shape
-    out = np.empty((m, d))
+    out = np.empty((m, d)) if out is None else out
     pmin = kernel.typed_sites(pops, K, np.asarray(w, dtype=np.float64), np.asarray(c, dtype=np.float64), float(eps),
                               float(reflect), np.ascontiguousarray(u, dtype=np.float64),
                               np.ascontiguousarray(u2, dtype=np.float64), float(stretch), bool(iso), out)
@@ -308,7 +311,9 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     P = {}
     grid = dt * np.arange(int(round(t_end / dt)) + 1)
     for k, (name, (types, ww, c, eps, refl, stretch)) in enumerate(runs.items()):
-        pair = [typed_state(types, ww, c, e, refl, u, u2, stretch, iso=(name == "D")) for e in (eps, -eps)]
+        pair = [particle_state(n, p.d) for _ in range(2)]          # written in place, taken over by the gases
+        for st, e in zip(pair, (eps, -eps)):
+            typed_state(types, ww, c, e, refl, u, u2, stretch, iso=(name == "D"), out=st[:, : p.d])
         t, Pk, cc, M4 = relax_pair(p, *pair, seed * 16 + 9 + k, t_end, dt)
         # each pair's measurement times are its own (a chunk of attempts lasts a random time): interpolate
         # onto the common grid (found: using one pair's times for every pair and replica shifted late
