@@ -311,7 +311,10 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     P = {}
     grid = dt * np.arange(int(round(t_end / dt)) + 1)
     for k, (name, (types, ww, c, eps, refl, stretch)) in enumerate(runs.items()):
-        pair = [particle_state(n, p.d) for _ in range(2)]          # written in place, taken over by the gases
+        # written in place and taken over by the pair's gases; the next pair reuses the two arrays (its
+        # gases are done with them): no fresh pages to fault in
+        pair = bufs if k else [particle_state(n, p.d) for _ in range(2)]
+        bufs = pair
         for st, e in zip(pair, (eps, -eps)):
             typed_state(types, ww, c, e, refl, u, u2, stretch, iso=(name == "D"), out=st[:, : p.d])
         t, Pk, cc, M4 = relax_pair(p, *pair, seed * 16 + 9 + k, t_end, dt)
