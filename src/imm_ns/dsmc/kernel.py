@@ -691,12 +691,14 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     direction for sigma on every attempt, accepted or not, so that two states that accept differently
     keep drawing the same numbers for the same attempts (IMM draws a state-independent count anyway).
 
-    ``sums``: omitted or None (as above; pruned at compile time), or a float array of ``tally_size(d)``
-    running sums (a separate compilation; drag required, no shear): before particles i and j are moved
-    their terms (``_tally``) are taken out of the sums, and put back once they are moved (after the
-    collision, or after a rejected attempt's OU update). The particles, clocks and streams are those of
-    the compilation without ``sums`` (tested bit for bit), unless F falls below 1e-16 inside the chunk,
-    where the clocks are rebased early (G^4 must not overflow; ``Gas`` rebases long before).
+    ``sums``: omitted or None (as above; pruned at compile time), or the float array of ``tally_size(d)``
+    entries, running sums then the offset O (a separate compilation; drag required, no shear): the rows
+    hold v + O (``tally_measure`` moves O), the OU map is applied to v (``_ou_off``), and the terms of
+    particles i and j go out of the sums before they move and back in once they have moved (after the
+    collision, or after a rejected attempt's OU update: ``_tally_pair``). ``lite`` True: only the sums of
+    T. The velocities v, clocks, streams and counters are those of the compilation without ``sums`` (to
+    rounding in v; tests/test_heatflux.py), unless F falls below 1e-16 inside the chunk, where the clocks
+    are rebased early (G^4 must not overflow; ``Gas`` rebases long before).
     Returns (t, F, collisions, majorant exceedances, max |g| seen).
     """
     n = s.shape[0]
@@ -1309,25 +1311,23 @@ def typed_sites(pops, K, w, c, eps, reflect, u, u2, stretch, iso, out):
     for i in range(m):
         x0 = 1.0 if iso else pops[0, i, 0]
         acc = 0.0
-        kk = K - 1
-        found = False
+        kk = 0                          # the number of running sums at or below u[i] (NumPy's form; no branch)
+        ui = u[i]
         for k in range(K):
             P = w[k] * (1.0 + c[k] * eps * x0)
-            if P < pmin:
-                pmin = P
+            pmin = min(pmin, P)
             acc += P
-            if not found and k < K - 1 and u[i] < acc:
-                kk = k
-                found = True
+            if k < K - 1:
+                kk += 1 if ui >= acc else 0
         for a in range(d):
             out[i, a] = pops[kk, i, a]
         if iso:
             continue
         vx = out[i, 0]
         e = c[kk] * eps * (vx - x0) - re * vx
-        if u2[i] < max(0.0, -e):
-            for a in range(d):
-                out[i, a] *= -1.0
+        sgn = -1.0 if u2[i] < max(0.0, -e) else 1.0       # reflected: v -> -v (x * -1.0 is exact)
+        for a in range(d):
+            out[i, a] *= sgn
         if stretch != 0.0:
             h = se * out[i, 0]
             for a in range(d):
