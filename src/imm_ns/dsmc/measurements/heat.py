@@ -45,7 +45,8 @@ DEFAULT_REPLICAS = 32
 MIN_REPLICAS = 16                 # below, the jackknife error is itself unreliable (2 replicas: 1.5 % quoted, 3.5 % real)
 MAX_REPLICAS = 4096
 GRID = 51                         # relaxation samples per replica: s = 0, 0.05, ..., 2.5 (units 1/nu_s)
-REPLICA_COST = 450.0              # seconds per replica / (N x the a2 loop's seconds per IMM collision), measured
+REPLICA_COST = 51.0               # seconds per replica / (N x the a2 loop's seconds per IMM collision), measured
+                                  # (benchmarks/dsmc_heat.py, running sums; 450 with the pass over N per measurement)
 DELTA, DELTA_S = 0.1, 0.1
 
 
