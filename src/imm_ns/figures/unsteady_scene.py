@@ -137,11 +137,32 @@ def _steady(d, q, alpha, theta, where):
         raise InputError(f"{where}: {exc}") from None
 
 
+_SOLVED = {}
+
+
+def _solution(x, d, q, alpha, theta):
+    """The normal solution (:func:`imm_ns.unsteady.solver.normal_solution`, numpy's warnings held back: the NaN
+    reasons are its ``why``) on the grid x * xi*_s(theta), computed once per process for parsing (the NaN
+    columns) and evaluating alike: ``plot`` parses before it forks its workers, which inherit it. A copy
+    each time (callers own their arrays)."""
+    import copy
+    import warnings
+
+    from imm_ns.unsteady.solver import normal_solution, steady_point
+    key = (np.asarray(x, float).tobytes(), d, q, alpha, theta)
+    if key not in _SOLVED:
+        if len(_SOLVED) > 64:
+            _SOLVED.clear()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _SOLVED[key] = normal_solution(np.asarray(x, float) * steady_point(d, q, alpha, theta), d, q, alpha, theta)
+    return copy.deepcopy(_SOLVED[key])
+
+
 def _nan_columns(s, q, alpha, x, panels, where):
     """{column: message} for each column of series ``s`` that will hold NaN, saying why (the reasons of
     :func:`imm_ns.unsteady.solver.normal_solution`: no unique normal solution on that side, ...)."""
-    from imm_ns.unsteady.solver import normal_solution, steady_point
-    r = normal_solution(x * steady_point(s.d, q, alpha, s.theta), s.d, q, alpha, s.theta)
+    r = _solution(x, s.d, q, alpha, s.theta)
     out = {}
     for qty in dict.fromkeys(p.quantity for p in panels):
         bad = int(np.count_nonzero(np.isnan(r[qty])))
@@ -261,18 +282,14 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None, wo
     """(columns, meta): ``xi_ratio`` first, then per series and panel quantity the normal solution,
     the trajectories (``_x``, ``_a2``, resampled to the grid's length) and the DSMC transients
     (``_x``, ``_a2``, ``_a2_err``, NaN-padded)."""
-    import warnings
-
     from imm_ns.unsteady import solver as unsteady
-    from imm_ns.unsteady.moments import moment_trajectory
+    from imm_ns.unsteady.moments import moment_trajectories
     x = scene.x
     cols = {"xi_ratio": x}
     described = {}
     for s in scene.series:
         xs = unsteady.steady_point(s.d, scene.q, scene.alpha, s.theta)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            solved = unsteady.normal_solution(x * xs, s.d, scene.q, scene.alpha, s.theta)
+        solved = _solution(x, s.d, scene.q, scene.alpha, s.theta)
         for p in scene.panels:
             cols[s.stem(p.quantity)] = np.asarray(solved[p.quantity], float)
             described[s.stem(p.quantity)] = {"model": "imm", "quantity": p.quantity, "d": s.d, "q": scene.q,
@@ -280,8 +297,10 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None, wo
     n = len(x)
     for tr in scene.trajectories:
         xs = unsteady.steady_point(tr.d, scene.q, scene.alpha, tr.theta)
-        for T0, a0, stem in tr.stems():
-            t, xi, a2 = moment_trajectory(tr.d, scene.q, scene.alpha, xs, T0, a0, t_end=60.0, num=n - 1)
+        stems = tr.stems()
+        solved = moment_trajectories(tr.d, scene.q, scene.alpha, xs, [(T0, a0) for T0, a0, _ in stems], t_end=60.0,
+                                     num=n - 1)
+        for (T0, a0, stem), (t, xi, a2) in zip(stems, solved):
             cols[stem + "_x"], cols[stem + "_a2"] = xi / xs, a2
             described[stem] = {"moment_equations": True, "d": tr.d, "theta": tr.theta, "T0": T0, "a2_0": a0,
                                 "atol": TRAJECTORY_ATOL}

@@ -15,8 +15,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from imm_ns.dsmc import kernel
-from imm_ns.dsmc.gas import Gas, chunk_pair, particle_state
 from imm_ns.dsmc.params import collision_frequency, theory, thermostat
 from imm_ns.dsmc.stop import check_stop
 from imm_ns.dsmc.measurements.heat_theory import shape_weights, theta_q
@@ -29,6 +27,7 @@ class Relaxing:
     pass over N, to rounding), or by that pass (``tally`` None: cheaper where measurements are rare)."""
 
     def __init__(self, p, v, seed, bath_of=None, tally=None, flux=True, state=None):
+        from imm_ns.dsmc.gas import Gas      # numba: imported where a gas is made, not by a cache lookup
         self.g = Gas(p, seed, v=v, crn=True, bath_of=bath_of, tally=tally, state=state)
         self.flux = flux
         self.measure()
@@ -67,6 +66,7 @@ class Relaxing:
 def advance_pair(a, b, duration, rate):
     """``a.advance(duration, rate=rate)`` and ``b.advance(duration, rate=rate)`` in one pass of the event
     loop (:func:`~imm_ns.dsmc.gas.chunk_pair`: the same numbers), then both measured."""
+    from imm_ns.dsmc.gas import chunk_pair
     chunk_pair(a.g, b.g, rate, max(1, int(round(rate * duration))))
     a.measure()
     b.measure()
@@ -126,6 +126,7 @@ class Coupling:
     radix_sort: NumPy's stable argsort and sort, about twice as fast."""
 
     def __init__(self, ref):
+        from imm_ns.dsmc import kernel
         r_ref = np.sqrt(_sq(ref))
         self.order = kernel.radix_argsort(r_ref)
         self.ref = np.ascontiguousarray(ref[self.order])
@@ -133,6 +134,7 @@ class Coupling:
         self.r = np.where(rr > 0, rr, 1.0)
 
     def __call__(self, other, out=None):
+        from imm_ns.dsmc import kernel
         r_o = kernel.radix_sort(np.sqrt(_sq(other)))
         out = np.empty_like(self.ref) if out is None else out
         kernel.couple_scatter(out, self.order, self.ref, self.r, r_o)     # out[order] = ref * (r_o / r)
@@ -154,6 +156,7 @@ def spread_uniforms(vx, rng):
     particles of similar v_x: the k-th particle in v_x order gets frac(U + k g), g the golden ratio
     conjugate. The reflections drawn with them then realize the density g (1 + s) with far less noise
     in every v_x window than independent uniforms would (the expectation is the same)."""
+    from imm_ns.dsmc import kernel
     order = kernel.radix_argsort(np.ascontiguousarray(vx, dtype=np.float64))     # np.argsort(vx, kind="stable")
     u = np.empty(len(vx))
     u[order] = np.mod(rng.random() + GOLDEN * np.arange(len(vx)), 1.0)
@@ -228,6 +231,7 @@ def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False, out=No
     difference) or where a reflection differs. ``types``: a list of (m, d) arrays or one (K, m, d) array.
     One compiled pass over the sites (kernel.typed_sites: the numbers of the NumPy form of version 6).
     ``out``: an (m, d) array (or view, e.g. the velocity columns of a particle state) to write into."""
+    from imm_ns.dsmc import kernel
     pops = types if isinstance(types, np.ndarray) and types.ndim == 3 else np.stack(types)
     pops = np.ascontiguousarray(pops, dtype=np.float64)
     K, m, d = pops.shape
@@ -265,6 +269,7 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     of IHS at the threshold: found as "type probabilities below 0" in one replica of 1e5 particles; where
     no particle lies beyond, the numbers are those of before). ``weights``: (b, h) of :func:`~.heat_theory.shape_weights` (computed if None).
     Returns (times, P_A, P_B, collisions, P_D), P per unit eps, times in units 1/nu_s."""
+    from imm_ns.dsmc.gas import particle_state
     rng = np.random.Generator(np.random.PCG64([seed, 11]))
     n = p.particles
     xi = theory(p)[0]
