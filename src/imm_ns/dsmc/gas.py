@@ -44,15 +44,23 @@ def shear_state(n, d):
 
 
 SCALARS = ("t", "F", "gmax", "p_acc", "collisions", "attempts", "exceed")
+TALLY_REBASE = 1e-3     # tally: the clocks rebased (and the sums recomputed) once F falls below
 
 
 class Gas:
     """N particles, the bath of ``bath_of`` (default ``p``: the steady state of ``p`` at T_s = 1), and the
     streams seeded ``seed``. ``shear``: a shear rate a (uniform shear flow), else None. ``crn``: draw the
     same random numbers on every attempt, accepted or not (runs differenced with common random numbers).
-    ``v``: initial velocities (copied; default: a Maxwellian at T = 1 from PCG64(seed), mean removed)."""
+    ``v``: initial velocities (copied; default: a Maxwellian at T = 1 from PCG64(seed), mean removed).
+    ``state``: instead of ``v``, an (n, d+1) array from :func:`particle_state` whose velocity columns hold
+    the initial velocities: used as the gas's own state (no copy; its clocks are set).
+    ``tally``: None, "flux" or "T": keep the running moment sums of the kernel's ``sums`` option (drag
+    required, no shear; ignored without drag), so that :meth:`flux` costs O(1): the same measurement as
+    without, the mean of the stored velocities removed from every particle (lazily, through an offset)
+    and the conditional moments at t (kernel.tally_measure); "T": the sums of T alone (a cheaper loop;
+    <v^4> and the flux NaN)."""
 
-    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None):
+    def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None, tally=None, state=None):
         self.p = p
         self.d = d = p.d
         self.gamma, self.xi2 = thermostat(p if bath_of is None else bath_of)
@@ -61,20 +69,45 @@ class Gas:
         self.dims = kernel.dims(d)
         self.rng = np.random.Generator(np.random.PCG64(seed))     # initial state; the split scheme's numbers
         self.st = seed_state(seed, 8)                                # the event loop's two streams
+        own = state is not None                   # a prepared particle state (rows v, clock), taken over
+        if own:
+            if state.shape != (len(state), d + 1) or state.dtype != np.float64 or v is not None or shear is not None:
+                raise ValueError("state: a particle_state array of the gas's d, without v or shear")
+            v = state[:, :d]
         fresh = v is None
         if fresh:
             v = self.rng.standard_normal((p.particles, d))           # Maxwellian at T = 1
         n = len(v)
         self.n = n
-        self.s = particle_state(n, d) if self.shear is None else shear_state(n, d)
-        self.s[:, :d] = v - v.mean(axis=0) if fresh else v
-        self.s[:, d] = 1.0 if self.gamma > 0 else 0.0                # every clock at t = 0
+        self.s = state if own else (particle_state(n, d) if self.shear is None else shear_state(n, d))
+        clock = 1.0 if self.gamma > 0 else 0.0                       # every clock at t = 0
+        if tally not in (None, "T", "flux"):
+            raise ValueError(f"tally: None, 'T' or 'flux'; got {tally!r}")
+        self.tally = tally
+        self.sums = None
+        self.stale = False                       # tally: the sums recomputed before their next use
+        loaded = False
+        if fresh or self.shear is not None or v.dtype != np.float64 or v.ndim != 2:
+            self.s[:, :d] = v - v.mean(axis=0) if fresh else v
+            self.s[:, d] = clock
+        else:                                                        # the same copy in one compiled pass
+            if tally is not None and self.gamma > 0:                 # with the running sums
+                self.sums = np.zeros(kernel.tally_size(d))
+                kernel.load_state(self.s, self.dims, v, clock, self.sums, tally == "flux")
+                loaded = True
+            else:
+                kernel.load_state(self.s, self.dims, v, clock)
         if self.shear is not None:
             self.s[:, d + 1] = 0.0
         self.t, self.F = 0.0, 1.0
-        self.gmax = 5.0 * math.sqrt(2.0 if fresh else 2.0 * max(1.0, float(np.mean(v * v))))
+        # IMM never uses g_max: the heat-flux (crn) gases skip the mean of v^2 there (its pass over N)
+        skip = fresh or (self.crn and p.model != "ihs")
+        self.gmax = 5.0 * math.sqrt(2.0 if skip else 2.0 * max(1.0, float(np.mean(v * v))))
         self.p_acc = 0.3
         self.collisions = self.attempts = self.exceed = 0
+        if tally is not None and self.gamma > 0 and self.shear is None and not loaded:
+            self.sums = np.zeros(kernel.tally_size(d))
+            kernel.tally_rebase(self.s, self.dims, 1.0, self.sums)
 
     @property
     def thermo(self):
@@ -102,7 +135,13 @@ class Gas:
         and g_max raised past the largest |g| seen if it was exceeded)."""
         p = self.p
         ihs = p.model == "ihs"
-        if self.crn:
+        if self.sums is not None:
+            if self.F < TALLY_REBASE or self.stale:
+                self.rebase()
+            out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
+                                     self.xi2, ihs, self.gmax, None, True if self.crn else None, self.sums,
+                                     None if self.tally == "flux" else True)
+        elif self.crn:
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
                                      self.xi2, ihs, self.gmax, None, True)
         elif self.shear is not None:
@@ -156,17 +195,46 @@ class Gas:
         return out
 
     def flux(self):
-        """(T, <v^4>, heat flux <|v|^2 v_x / 2>) at the current time."""
+        """(T, <v^4>, heat flux <|v|^2 v_x / 2>) at the current time (the mean of the stored velocities
+        removed first). With ``tally``: in O(1) from the running sums (the clocks are not rebased)."""
+        if self.sums is not None:
+            if self.stale:
+                self.rebase()
+            return kernel.tally_measure(self.sums, self.dims, self.n, self.F, self.gamma, self.xi2, self.tally == "flux")
         out = kernel.conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
         self.F = 1.0
         return out
 
+    def temperature(self):
+        """The T of :meth:`flux` alone (the same number and the same changes to the state; cheaper)."""
+        if self.sums is not None:
+            if self.stale:
+                self.rebase()
+            return kernel.tally_measure(self.sums, self.dims, self.n, self.F, self.gamma, self.xi2, False)[0] \
+                if self.tally == "T" else self.flux()[0]
+        T = kernel.conditional_T(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
+        self.F = 1.0
+        return T
+
     def velocities(self):
         """A copy of the velocities of all particles at the current time (every particle moved there with
         the exact OU transition, noise from the first stream; the mean removed)."""
+        if self.sums is not None:
+            self.rebase()                                             # the offset applied, F = 1
         kernel.sync_state(self.s, self.dims, self.t, self.F, self.gamma, self.xi2, self.st)
         self.F = 1.0
+        self.stale = self.sums is not None                           # the sums recomputed if the gas goes on
         return self.s[:, : self.d].copy()
+
+    def rebase(self):
+        """Move the clocks' reference to now (G_p *= F, F = 1); with ``tally`` the offset is applied to the
+        state and the sums recomputed from scratch (one pass over N)."""
+        if self.sums is not None:
+            kernel.tally_rebase(self.s, self.dims, self.F, self.sums)
+            self.stale = False
+        elif self.gamma > 0:
+            kernel.rebase_clocks(self.s, self.F)
+        self.F = 1.0
 
     def warmup(self):
         """Compile (or load from numba's cache) the kernels this gas calls, on a 4-particle copy."""
@@ -175,6 +243,9 @@ class Gas:
         g.s = self.s[:4].copy()
         g.st = self.st.copy()
         g.n = 4
+        if self.sums is not None:
+            g.sums = self.sums.copy()
+            kernel.tally_rebase(g.s, g.dims, 1.0, g.sums)
         g.rng = np.random.Generator(np.random.PCG64(0))
         g.chunk(1.0, 1)
         kernel.exponentials(g.st, 1)
@@ -188,9 +259,14 @@ class Gas:
 
     # --- checkpoint --------------------------------------------------------------------------
     def arrays(self, prefix=""):
-        return {prefix + "s": np.ascontiguousarray(self.s), prefix + "st": np.asarray(self.st, dtype=np.uint64),
-                prefix + "gas": np.array([float(getattr(self, k)) for k in SCALARS]),
-                prefix + "rng": np.array(json.dumps(self.rng.bit_generator.state))}
+        out = {prefix + "s": np.ascontiguousarray(self.s), prefix + "st": np.asarray(self.st, dtype=np.uint64),
+               prefix + "gas": np.array([float(getattr(self, k)) for k in SCALARS]),
+               prefix + "rng": np.array(json.dumps(self.rng.bit_generator.state))}
+        if self.sums is not None:
+            if self.stale:
+                self.rebase()
+            out[prefix + "sums"] = self.sums.copy()
+        return out
 
     def restore(self, arrays, prefix=""):
         """Load the state saved by :meth:`arrays`, checking shapes, types and ranges (CorruptEntry)."""
@@ -214,3 +290,40 @@ class Gas:
         self.t, self.F, self.gmax, self.p_acc = float(t), float(F), float(gmax), float(p_acc)
         self.collisions, self.attempts, self.exceed = int(coll), int(att), int(exc)
         self.rng = rng
+        if self.sums is not None:                                     # the running sums as saved (exact resume)
+            sums = arrays.get(prefix + "sums")
+            if sums is None or sums.shape != self.sums.shape or sums.dtype != np.float64 or not np.all(np.isfinite(sums)):
+                raise CorruptEntry("running moment sums missing or malformed")
+            self.sums[...] = sums
+            self.stale = False
+
+
+def chunk_pair(a, b, rate, k):
+    """``a.chunk(rate, k)`` and ``b.chunk(rate, k)`` for two gases that draw the same random numbers (the
+    +eps and -eps states of a heat-flux pair: crn, ``tally`` "flux", the same streams, clock, F and
+    g_max): one pass of kernel.pair_chunk, each number drawn once for both -- the same states, clocks,
+    streams and counters as the two calls (which are made instead when the gases do not qualify)."""
+    same = (a.sums is not None and b.sums is not None and a.tally == b.tally == "flux" and a.crn and b.crn
+            and a.n == b.n and a.t == b.t and a.F == b.F and a.gmax == b.gmax and a.p == b.p
+            and a.gamma == b.gamma and a.xi2 == b.xi2 and np.array_equal(a.st, b.st))
+    if not same:
+        a.chunk(rate, k)
+        b.chunk(rate, k)
+        return
+    for g in (a, b):
+        if g.F < TALLY_REBASE or g.stale:
+            g.rebase()
+    p = a.p
+    ihs = p.model == "ihs"
+    t, F, ca, cb, ea, eb, ga, gb = kernel.pair_chunk(a.s, b.s, a.dims, a.t, a.F, rate, k, a.st, p.alpha, a.gamma,
+                                                     a.xi2, ihs, a.gmax, a.sums, b.sums)
+    b.st[:] = a.st
+    for g, coll, exc, gseen in ((a, ca, ea, ga), (b, cb, eb, gb)):
+        g.t, g.F = t, F
+        g.collisions += coll
+        g.attempts += k
+        g.exceed += exc
+        if ihs:
+            g.p_acc = max(0.05, coll / k)
+            if exc:
+                g.gmax = max(g.gmax, 1.1 * gseen)

@@ -29,10 +29,12 @@ state then has one more column, ``s[p, d + 1]`` = t_p (the shear term needs tau 
 Running moment sums (compile-time option ``sums``, the heat-flux runs; docs/dsmc_heatflux.md section 6):
 given its stored velocity v and clock G, a particle's velocity at time t is Gaussian with mean e v and
 variance var = cvar (1 - e^2) per component, e = F G, so its conditional moments are polynomials in
-F and G; their sums over the particles are combinations of ``tally_size(d)`` running sums of
-G^k v-products (``_tally``), which the loop updates when it moves particles i and j (old contributions
-out, new in). ``tally_moments`` turns them into the central T, <|V|^4> and heat flux in O(1) -- the
-same numbers as ``conditional_flux`` on a copy centred at the mean velocity at t, without a pass over N.
+F and G; their sums over the particles are combinations of running sums of G^k v-monomials
+(``_tally_add``, closed under a shift of v), which the loop updates when it moves particles i and j (old
+contributions out, new in; ``lite``: the sums of T alone). The particle's velocity is s[p, :d] - O, O the
+offset at the end of the array. ``tally_measure`` gives the numbers of ``conditional_flux`` (the mean of
+the stored velocities removed, then the conditional moments at t) in O(1), the removal applied lazily
+(O += delta, the sums shifted in closed form). ``pair_chunk``: two such states with the same draws.
 """
 from __future__ import annotations
 
@@ -394,6 +396,21 @@ def _ou_shear(s, p, t, F, Finv, gamma, xi2, cvar, noise, off, d, a):
 
 
 @njit(cache=True, inline="always")
+def _ou_off(s, p, F, Finv, xi2, cvar, noise, off, d, O):
+    """``_ou`` with drag for a row that holds v + O (the ``sums`` option's lazily applied offset): v e + sd N
+    stored as (v + O) e + sd N + (1 - e) O. Sets the clock (G_p = 1/F)."""
+    e = F * s[p, d]
+    if xi2 > 0.0:
+        sd = math.sqrt(cvar * max(0.0, (1.0 - e) * (1.0 + e)))
+        for c in range(d):
+            s[p, c] = s[p, c] * e + sd * noise[off + c] + (1.0 - e) * O[c]
+    else:
+        for c in range(d):
+            s[p, c] = s[p, c] * e + (1.0 - e) * O[c]
+    s[p, d] = Finv
+
+
+@njit(cache=True, inline="always")
 def _pair(S, n):
     i, S = index(S, n)
     j, S = index(S, n - 1)
@@ -414,48 +431,75 @@ def rebase_clocks(s, F):
 
 
 def tally_size(d):
-    """Number of running sums of the ``sums`` option at dimension d: G^2, G^4, G v_c, G^3 v_c (d each),
-    G^2 v_c v_k (c <= k), G^4 |v|^2, G^3 |v|^2 v_c (d), G^4 |v|^4."""
-    return 4 + 3 * d + d * (d + 1) // 2
+    """Length of the ``sums`` array of the ``sums`` option at dimension d: the running sums
+    (``_tally_add``: 9 + 6d + d(d+1)/2 of them) followed by the offset O (d entries): the particle's
+    velocity is s[p, :d] - O (the lazily applied shifts of ``tally_measure``)."""
+    return 9 + 7 * d + d * (d + 1) // 2
 
 
 @njit(cache=True, inline="always")
-def _tally_add(acc, s, p, d, g1, g2, g3, g4):
-    """Add particle p's terms to the running sums ``acc`` with the powers g1..g4 of its clock (times +-1)."""
+def _tally_count_jit(d):
+    """The number of running sums (``tally_size`` without the offset)."""
+    return 9 + 6 * d + d * (d + 1) // 2
+
+
+# Layout of the running sums (v = s[p, :d] - O, G = s[p, d]; e = F G at time t):
+#   [0, d)           S0v_c   = sum v_c                (the v6 centre: the mean of the stored velocities)
+#   d, d+1           S1, S1x = sum G, sum G v_x
+#   d+2, [d+3, 2d+3), 2d+3    S2, S2v_c, S2w = sum G^2 (1, v_c, |v|^2)
+#   4 + 2d, [2d+5, 3d+5), [3d+5, 4d+5), 4d+5, 4d+6   S3, S3v_c, S3xv_c, S3w, S3wx = sum G^3 (1, v_c, v_x v_c, |v|^2, |v|^2 v_x)
+#   4d+7, [4d+8, 5d+8), [5d+8, 5d+8+T), [5d+8+T, 6d+8+T), 6d+8+T   S4, S4v_c, S4vv_ab (a <= b), S4wv_c, S4ww
+#       = sum G^4 (1, v_c, v_a v_b, |v|^2 v_c, |v|^4),  T = d(d+1)/2
+# Closed under v -> v - delta (every lower monomial of each weight is kept), as ``tally_measure`` needs.
+
+
+@njit(cache=True, inline="always")
+def _tally_add(acc, s, p, d, G, sign):
+    """Add (sign 1) or take out (sign -1) the terms of particle p (its row s[p, :d] as stored, clock G)."""
+    g2 = G * G
+    g1 = sign * G
+    g3 = sign * g2 * G
+    g4 = sign * g2 * g2
+    g2 = sign * g2
     ww = 0.0
     for c in range(d):
-        ww += s[p, c] * s[p, c]
-    acc[0] += g2
-    acc[1] += g4
-    o = 2 + 2 * d
+        x = s[p, c]
+        ww += x * x
+    vx = s[p, 0]
+    T = d * (d + 1) // 2
+    acc[d] += g1
+    acc[d + 1] += g1 * vx
+    acc[d + 2] += g2
+    acc[2 * d + 3] += g2 * ww
+    acc[2 * d + 4] += g3
+    acc[4 * d + 5] += g3 * ww
+    acc[4 * d + 6] += g3 * ww * vx
+    acc[4 * d + 7] += g4
+    acc[6 * d + 8 + T] += g4 * ww * ww
+    h3 = g3 * vx
+    h4 = g4 * ww
+    o = 5 * d + 8
     for c in range(d):
-        vc = s[p, c]
-        acc[2 + c] += g1 * vc
-        acc[2 + d + c] += g3 * vc
-        h = g2 * vc
+        x = s[p, c]
+        acc[c] += sign * x
+        acc[d + 3 + c] += g2 * x
+        acc[2 * d + 5 + c] += g3 * x
+        acc[3 * d + 5 + c] += h3 * x
+        acc[4 * d + 8 + c] += g4 * x
+        acc[5 * d + 8 + T + c] += h4 * x
+        gx = g4 * x
         for k in range(c, d):
-            acc[o] += h * s[p, k]
+            acc[o] += gx * s[p, k]
             o += 1
-    acc[o] += g4 * ww
-    h = g3 * ww
-    for c in range(d):
-        acc[o + 1 + c] += h * s[p, c]
-    acc[o + 1 + d] += g4 * ww * ww
 
 
 @njit(cache=True, inline="always")
-def _tally(acc, s, p, d, sign):
-    """Particle p's terms at its own clock G = s[p, d], times ``sign`` (-1: remove, +1: add)."""
-    G = s[p, d]
-    G2 = G * G
-    _tally_add(acc, s, p, d, sign * G, sign * G2, sign * G2 * G, sign * G2 * G2)
-
-
-@njit(cache=True, inline="always")
-def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g):
-    """Replace in the running sums the terms of particles i and j at their old velocities ``oi``, ``oj``
-    and clocks Gi, Gj by those at their new velocities (rows i, j of ``s``) and common clock g = 1/F:
-    one update of each sum per attempt."""
+def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g, full):
+    """One update of every running sum for an attempt: the terms of particles i and j at their old
+    (actual) velocities ``oi``, ``oj`` and clocks Gi, Gj out, those at their new velocities (rows i, j of
+    ``s``, actual) and common clock g = 1/F in (the ``_tally_add`` terms, each sum written once).
+    ``full`` False: only the sums of T (S0v, S2, S2v, S2w), the others left as they are (stale)."""
+    T = d * (d + 1) // 2
     g2 = g * g
     g3 = g2 * g
     g4 = g2 * g2
@@ -474,101 +518,158 @@ def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g):
         wj += s[j, c] * s[j, c]
         ui += oi[c] * oi[c]
         uj += oj[c] * oj[c]
-    acc[0] += 2.0 * g2 - a2 - b2
-    acc[1] += 2.0 * g4 - a4 - b4
-    o = 2 + 2 * d
+    xi = s[i, 0]
+    xj = s[j, 0]
+    yi = oi[0]
+    yj = oj[0]
+    acc[d + 2] += 2.0 * g2 - a2 - b2
+    acc[2 * d + 3] += g2 * (wi + wj) - a2 * ui - b2 * uj
+    if not full:                                      # T alone: S0v, S2, S2v, S2w
+        for c in range(d):
+            pi = s[i, c]
+            pj = s[j, c]
+            qi = oi[c]
+            qj = oj[c]
+            acc[c] += pi + pj - qi - qj
+            acc[d + 3 + c] += g2 * (pi + pj) - a2 * qi - b2 * qj
+        return
+    acc[d] += 2.0 * g - Gi - Gj
+    acc[d + 1] += g * (xi + xj) - Gi * yi - Gj * yj
+    acc[2 * d + 4] += 2.0 * g3 - a3 - b3
+    acc[4 * d + 5] += g3 * (wi + wj) - a3 * ui - b3 * uj
+    acc[4 * d + 6] += g3 * (wi * xi + wj * xj) - a3 * ui * yi - b3 * uj * yj
+    acc[4 * d + 7] += 2.0 * g4 - a4 - b4
+    acc[6 * d + 8 + T] += g4 * (wi * wi + wj * wj) - a4 * ui * ui - b4 * uj * uj
+    o = 5 * d + 8
     for c in range(d):
-        xi = s[i, c]
-        xj = s[j, c]
-        acc[2 + c] += g * (xi + xj) - Gi * oi[c] - Gj * oj[c]
-        acc[2 + d + c] += g3 * (xi + xj) - a3 * oi[c] - b3 * oj[c]
+        pi = s[i, c]
+        pj = s[j, c]
+        qi = oi[c]
+        qj = oj[c]
+        acc[c] += pi + pj - qi - qj
+        acc[d + 3 + c] += g2 * (pi + pj) - a2 * qi - b2 * qj
+        acc[2 * d + 5 + c] += g3 * (pi + pj) - a3 * qi - b3 * qj
+        acc[3 * d + 5 + c] += g3 * (xi * pi + xj * pj) - a3 * yi * qi - b3 * yj * qj
+        acc[4 * d + 8 + c] += g4 * (pi + pj) - a4 * qi - b4 * qj
+        acc[5 * d + 8 + T + c] += g4 * (wi * pi + wj * pj) - a4 * ui * qi - b4 * uj * qj
         for k in range(c, d):
-            acc[o] += g2 * (xi * s[i, k] + xj * s[j, k]) - a2 * oi[c] * oi[k] - b2 * oj[c] * oj[k]
+            acc[o] += g4 * (pi * s[i, k] + pj * s[j, k]) - a4 * qi * oi[k] - b4 * qj * oj[k]
             o += 1
-    acc[o] += g4 * (wi + wj) - a4 * ui - b4 * uj
+
+
+@njit(cache=True, inline="always")
+def _tally_add_T(acc, s, p, d, G):
+    """The terms of particle p (velocity s[p, :d], no offset, clock G) in the sums of T alone."""
+    g2 = G * G
+    ww = 0.0
     for c in range(d):
-        acc[o + 1 + c] += g3 * (wi * s[i, c] + wj * s[j, c]) - a3 * ui * oi[c] - b3 * uj * oj[c]
-    acc[o + 1 + d] += g4 * (wi * wi + wj * wj) - a4 * ui * ui - b4 * uj * uj
+        x = s[p, c]
+        ww += x * x
+        acc[c] += x
+        acc[d + 3 + c] += g2 * x
+    acc[d + 2] += g2
+    acc[2 * d + 3] += g2 * ww
 
 
 @njit(cache=True, inline="always")
 def _tally_all(s, d, acc):
-    for c in range(acc.shape[0]):
+    """The running sums from scratch (one pass over the particles; the offset entries untouched)."""
+    for c in range(_tally_count_jit(d)):
         acc[c] = 0.0
     for p in range(s.shape[0]):
-        _tally(acc, s, p, d, 1.0)
+        _tally_add(acc, s, p, d, s[p, d], 1.0)
 
 
 @njit(cache=True)
 def tally_rebase(s, dims, F, sums):
-    """Rebase the drag clocks (G_p *= F; the caller continues with F = 1) and recompute the running sums
-    ``sums`` of the ``sums`` option from scratch (one pass over N: no rounding carried over)."""
+    """Apply the offset to the state (s[p, :d] -= O, O = 0), rebase the drag clocks (G_p *= F; the caller
+    continues with F = 1) and recompute the running sums from scratch (one pass over N: no rounding
+    carried over). Afterwards s holds the actual stored velocities, as without ``sums``."""
     d = len(dims)
-    if F != 1.0:
-        _rebase(s, F, d)
+    K = _tally_count_jit(d)
+    n = s.shape[0]
+    for p in range(n):
+        for c in range(d):
+            s[p, c] -= sums[K + c]
+        if F != 1.0:
+            s[p, d] *= F
+    for c in range(d):
+        sums[K + c] = 0.0
     _tally_all(s, d, sums)
 
 
 @njit(cache=True)
-def tally_moments(sums, dims, n, F, gamma, xi2):
-    """(T, <|V|^4>, <|V|^2 V_x / 2>) at time t (F = exp(-gamma (t - t_ref))) from the running sums of the
-    ``sums`` option: the conditional expectations of ``conditional_flux`` about the mean velocity
-    U = sum_p e_p v_p / n at t (y_p = e_p v_p - U; E|y + sd Z|^2 (y_x + sd Z_x) = y_x (|y|^2 + (d+2) var),
-    E|y + sd Z|^4 = |y|^4 + 2 (d+2) var |y|^2 + d (d+2) var^2, summed in closed form). O(1): no pass
-    over the particles, nothing moved."""
+def tally_measure(sums, dims, n, F, gamma, xi2, full):
+    """The measurement of ``conditional_flux`` (heat-flux version 6) in O(1) from the running sums: the
+    mean delta of the stored velocities is removed from every particle, then (T, <v^4>, <|v|^2 v_x / 2>)
+    are the conditional expectations at time t (e_p = F G_p, var_p = xi2 / (2 gamma) (1 - e_p^2)) of the
+    shifted stored velocities w_p: T = sum (e^2 |w|^2 + d var) / (n d),
+    <v^4> = sum (e^4 |w|^4 + 2 (d+2) e^2 |w|^2 var + d (d+2) var^2) / n, q_x = sum e w_x (e^2 |w|^2 + (d+2) var) / (2 n).
+    The rows hold r_p = v_p + O and the sums are over r (``_tally_add``), so w_p = r_p - Delta with
+    Delta = O + delta = the mean of the rows: the moments are the sums' polynomials evaluated at the shift
+    Delta, and the removal itself is the new offset O = Delta (nothing else changes). The clocks are not
+    rebased (the product F G is what ``conditional_flux`` leaves, up to rounding). Drag required.
+    ``full`` False: the sums kept by exact_chunk's ``lite`` option, T alone (the other two NaN)."""
     d = len(dims)
+    T = d * (d + 1) // 2
+    K = _tally_count_jit(d)
     c = xi2 / (2.0 * gamma)
+    a = sums
+    dl = carray(_stack(dims, 1, np.float64), d)
+    d2 = 0.0
+    for k in range(d):
+        dl[k] = a[k] / n
+        d2 += dl[k] * dl[k]
+        a[K + k] = dl[k]
+    dx = dl[0]
     F2 = F * F
+    S2 = a[d + 2]
+    dS2v = 0.0
+    for k in range(d):
+        dS2v += dl[k] * a[d + 3 + k]
+    A2w = a[2 * d + 3] - 2.0 * dS2v + d2 * S2
+    s2 = F2 * A2w + d * c * (n - F2 * S2)
+    if not full:                                          # T alone (the sums of exact_chunk's ``lite``)
+        return s2 / (n * d), math.nan, math.nan
+    S1, S1x = a[d], a[d + 1]
+    S3, S3w, S3wx = a[2 * d + 4], a[4 * d + 5], a[4 * d + 6]
+    S4, S4ww = a[4 * d + 7], a[6 * d + 8 + T]
+    dS3v = 0.0
+    dS3xv = 0.0
+    dS4v = 0.0
+    dS4wv = 0.0
+    S4w = 0.0
+    dS4vvd = 0.0
+    o = 5 * d + 8
+    for k in range(d):
+        dS3v += dl[k] * a[2 * d + 5 + k]
+        dS3xv += dl[k] * a[3 * d + 5 + k]
+        dS4v += dl[k] * a[4 * d + 8 + k]
+        dS4wv += dl[k] * a[5 * d + 8 + T + k]
+        for m in range(k, d):
+            q = a[o]
+            o += 1
+            if m == k:
+                S4w += q
+                dS4vvd += dl[k] * dl[k] * q
+            else:
+                dS4vvd += 2.0 * dl[k] * dl[m] * q
+    S3vx = a[2 * d + 5]
+    A1x = S1x - dx * S1
+    A3x = S3vx - dx * S3
+    A3wx = S3wx - 2.0 * dS3xv + d2 * S3vx - dx * S3w + 2.0 * dx * dS3v - dx * d2 * S3
+    A4w = S4w - 2.0 * dS4v + d2 * S4
+    A4ww = S4ww - 4.0 * dS4wv + 4.0 * dS4vvd + 2.0 * d2 * S4w - 4.0 * d2 * dS4v + d2 * d2 * S4
     F3 = F2 * F
     F4 = F2 * F2
-    Se2 = F2 * sums[0]                       # sum e^2
-    Se4 = F4 * sums[1]                       # sum e^4
-    oq = 2 + 2 * d
-    oc = oq + d * (d + 1) // 2
-    u = carray(_stack(dims, 1, np.float64), d)      # U
-    uM3 = 0.0                                       # U . sum e^2 m
-    uH = 0.0                                        # U . sum |m|^2 m
-    u2 = 0.0
-    for k in range(d):
-        u[k] = F * sums[2 + k] / n
-        u2 += u[k] * u[k]
-        uM3 += u[k] * F3 * sums[2 + d + k]
-        uH += u[k] * F3 * sums[oc + 1 + k]
-    W = 0.0                                         # sum |m|^2
-    uQx = 0.0                                       # U . sum m_x m
-    uQu = 0.0                                       # U Q U
-    o = oq
-    for a in range(d):
-        for b in range(a, d):
-            qab = F2 * sums[o]
-            o += 1
-            if a == b:
-                W += qab
-                uQu += u[a] * u[a] * qab
-            else:
-                uQu += 2.0 * u[a] * u[b] * qab
-            if a == 0:
-                uQx += u[b] * qab
-    R4 = F4 * sums[oc]                              # sum e^2 |m|^2
-    Hx = F3 * sums[oc + 1]                          # sum |m|^2 m_x
-    Y = F4 * sums[oc + 1 + d]                       # sum |m|^4
-    M1x = F * sums[2]
-    M3x = F3 * sums[2 + d]
-    sv = c * (n - Se2)                              # sum var
-    svv = c * c * (n - 2.0 * Se2 + Se4)             # sum var^2
-    y2 = W - n * u2                                 # sum |y|^2
-    T = (y2 + d * sv) / (n * d)
-    yx_y2 = Hx - 2.0 * uQx - u[0] * W + 2.0 * n * u[0] * u2
-    yx_v = c * (M1x - M3x) - u[0] * sv
-    qx = 0.5 * (yx_y2 + (d + 2) * yx_v) / n
-    y4 = Y + 4.0 * uQu - 4.0 * uH + 2.0 * u2 * W - 3.0 * n * u2 * u2
-    v_y2 = c * (W - R4) - 2.0 * c * (n * u2 - uM3) + u2 * sv     # sum var |y|^2 (U . sum m = n u2)
-    m4 = (y4 + 2.0 * (d + 2) * v_y2 + d * (d + 2) * svv) / n
-    return T, m4, qx
+    s4 = F4 * A4ww + 2.0 * (d + 2) * c * (F2 * A2w - F4 * A4w) + d * (d + 2) * c * c * (n - 2.0 * F2 * S2 + F4 * S4)
+    qq = 0.5 * (F3 * A3wx + (d + 2) * c * (F * A1x - F3 * A3x))
+    return s2 / (n * d), s4 / n, qq / n
 
 
 @njit(cache=True)
-def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None, crn=None, sums=None):
+def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, shear=None, crn=None, sums=None,
+                lite=None):
     """Process n_att attempts on the particle state ``s`` (n, d+1) from time t (F = exp(-gamma (t - t_ref))),
     d = len(dims) (see ``dims``).
 
@@ -590,12 +691,14 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     direction for sigma on every attempt, accepted or not, so that two states that accept differently
     keep drawing the same numbers for the same attempts (IMM draws a state-independent count anyway).
 
-    ``sums``: omitted or None (as above; pruned at compile time), or a float array of ``tally_size(d)``
-    running sums (a separate compilation; drag required, no shear): before particles i and j are moved
-    their terms (``_tally``) are taken out of the sums, and put back once they are moved (after the
-    collision, or after a rejected attempt's OU update). The particles, clocks and streams are those of
-    the compilation without ``sums`` (tested bit for bit), unless F falls below 1e-16 inside the chunk,
-    where the clocks are rebased early (G^4 must not overflow; ``Gas`` rebases long before).
+    ``sums``: omitted or None (as above; pruned at compile time), or the float array of ``tally_size(d)``
+    entries, running sums then the offset O (a separate compilation; drag required, no shear): the rows
+    hold v + O (``tally_measure`` moves O), the OU map is applied to v (``_ou_off``), and the terms of
+    particles i and j go out of the sums before they move and back in once they have moved (after the
+    collision, or after a rejected attempt's OU update: ``_tally_pair``). ``lite`` True: only the sums of
+    T. The velocities v, clocks, streams and counters are those of the compilation without ``sums`` (to
+    rounding in v; tests/test_heatflux.py), unless F falls below 1e-16 inside the chunk, where the clocks
+    are rebased early (G^4 must not overflow; ``Gas`` rebases long before).
     Returns (t, F, collisions, majorant exceedances, max |g| seen).
     """
     n = s.shape[0]
@@ -607,7 +710,7 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
         assert s.shape[1] == d + 1
         thermo = gamma > 0.0 or xi2 > 0.0
     if sums is not None:
-        assert shear is None and gamma > 0.0 and sums.shape[0] == 4 + 3 * d + d * (d + 1) // 2
+        assert shear is None and gamma > 0.0 and sums.shape[0] == 9 + 7 * d + d * (d + 1) // 2
     cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
     inv_rate = 1.0 / rate
     g = carray(_stack(dims, 1, np.float64), d)
@@ -616,10 +719,17 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
     sig_v = carray(_stack(dims, 1, np.float64), d)
     ring_i = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
     ring_j = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
-    if sums is not None:
+    if sums is not None:                                 # the sums and the offset on the stack: no aliasing
+        nsum = 9 + 6 * d + d * (d + 1) // 2
+        acc = carray(_stack(dims, 12, np.float64), 12 * d)
+        off = carray(_stack(dims, 1, np.float64), d)
         oi = carray(_stack(dims, 1, np.float64), d)
         oj = carray(_stack(dims, 1, np.float64), d)
         Gi = Gj = 1.0
+        for c in range(nsum):
+            acc[c] = sums[c]
+        for c in range(d):
+            off[c] = sums[nsum + c]
     S = load(st, 0)
     Si = load(st, 4)
     for k in range(min(LOOKAHEAD, n_att)):
@@ -647,19 +757,19 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
         if thermo:
             if gamma > 0.0:
                 F *= _expneg(gamma * dt)
-                if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
-                    _rebase(s, F, d)
-                    F = 1.0
                 if sums is not None:
                     if F < 1e-16:                         # G^4 must stay finite: rebase, sums from scratch
                         _rebase(s, F, d)
                         F = 1.0
-                        _tally_all(s, d, sums)
-                    Gi = s[i, d]                          # i and j before the move: their terms go out
-                    Gj = s[j, d]                          # with the new ones in (_tally_pair)
+                        _tally_all(s, d, acc)
+                    Gi = s[i, d]                          # i and j before the move, for _tally_pair
+                    Gj = s[j, d]
                     for c in range(d):
                         oi[c] = s[i, c]
                         oj[c] = s[j, c]
+                if F < 1e-100:                            # far from the reference: rebase (never in a chunk of ~N)
+                    _rebase(s, F, d)
+                    F = 1.0
                 Finv = 1.0 / F
             if xi2 > 0.0:
                 for c in range(2 * d):
@@ -667,6 +777,9 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             if shear is not None:
                 _ou_shear(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d, shear)
                 _ou_shear(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d, shear)
+            elif sums is not None:                        # rows hold v + O: the OU map of v, O added back
+                _ou_off(s, i, F, Finv, xi2, cvar, z, 0, d, off)
+                _ou_off(s, j, F, Finv, xi2, cvar, z, d, d, off)
             else:
                 _ou(s, i, t, F, Finv, gamma, xi2, cvar, z, 0, d)
                 _ou(s, j, t, F, Finv, gamma, xi2, cvar, z, d, d)
@@ -684,7 +797,7 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
                 S = unit_vector(S, perp, d)
             if w * gmax >= gn:
                 if sums is not None:                      # moved by the bath, not collided
-                    _tally_pair(sums, s, i, j, d, oi, oj, Gi, Gj, Finv)
+                    _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, lite is None)
                 continue                                  # rejected attempt (thinning)
             if gn > gmax:
                 exceed += 1
@@ -716,12 +829,178 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
             dv = f * sig_v[c]
             s[i, c] -= dv
             s[j, c] += dv
-        if sums is not None:                              # i and j at the clock 1/F: old terms out, new in
-            _tally_pair(sums, s, i, j, d, oi, oj, Gi, Gj, Finv)
+        if sums is not None:                              # i and j moved: offset back, new terms in
+            _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, lite is None)
         coll += 1
+    if sums is not None:
+        for c in range(nsum):
+            sums[c] = acc[c]
     store(st, 0, S)
     store(st, 4, Si)
     return t, F, coll, exceed, gseen
+
+
+@njit(cache=True, inline="always")
+def _pair_move(s, acc, off, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ihs, gmax, w, u, perp0, sig0,
+               g, perp, sig_v, half):
+    """One attempt of ``pair_chunk`` on one state: exactly the work of exact_chunk (crn, ``sums``) for the
+    pair (i, j) given the attempt's draws (noise z, IHS: w, u and the direction perp0; IMM: sigma sig0).
+    Returns (collided, exceeded, |g|)."""
+    Gi = s[i, d]
+    Gj = s[j, d]
+    for c in range(d):
+        oi[c] = s[i, c]
+        oj[c] = s[j, c]
+    _ou_off(s, i, F, Finv, xi2, cvar, z, 0, d, off)
+    _ou_off(s, j, F, Finv, xi2, cvar, z, d, d, off)
+    gg = 0.0
+    for c in range(d):
+        g[c] = s[i, c] - s[j, c]
+        gg += g[c] * g[c]
+    gn = 0.0
+    collided = True
+    exceeded = False
+    if ihs:
+        gn = math.sqrt(gg)
+        if w * gmax >= gn:
+            collided = False
+        else:
+            exceeded = gn > gmax
+            x = math.sqrt(1.0 - (u if d == 3 else u ** (2.0 / (d - 1))))
+            dot = 0.0
+            for c in range(d):
+                perp[c] = perp0[c]
+                dot += perp[c] * g[c]
+            nn = 0.0
+            for c in range(d):
+                perp[c] -= dot * g[c] / gg
+                nn += perp[c] * perp[c]
+            nn = math.sqrt(nn)
+            y = math.sqrt(max(0.0, 1.0 - x * x))
+            sg = 0.0
+            for c in range(d):
+                sig_v[c] = x * g[c] / gn + y * perp[c] / nn
+                sg += sig_v[c] * g[c]
+            f = half * sg
+            for c in range(d):
+                dv = f * sig_v[c]
+                s[i, c] -= dv
+                s[j, c] += dv
+    else:
+        sg = 0.0
+        for c in range(d):
+            sg += sig0[c] * g[c]
+        f = half * sg
+        for c in range(d):
+            dv = f * sig0[c]
+            s[i, c] -= dv
+            s[j, c] += dv
+    _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, True)
+    return collided, exceeded, gn
+
+
+@njit(cache=True)
+def pair_chunk(sa, sb, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sums_a, sums_b):
+    """exact_chunk (options ``crn`` True and ``sums``, full) on two states at once with the same draws: the
+    +eps and -eps states of a heat-flux pair, which run with the same streams, attempt rate, clocks and
+    g_max (heat_states.relax_pair). Every attempt's random numbers are drawn once and applied to both,
+    so each state goes through exactly the operations of its own exact_chunk call (the stream ``st`` is
+    left as that call would leave it; a second copy of it is the caller's to update). F, the clocks'
+    factor, is common (both states start at F = 1 and rebase together). Returns (t, F, collisions a,
+    collisions b, exceedances a, exceedances b, max |g| a, max |g| b)."""
+    n = sa.shape[0]
+    d = len(dims)
+    assert sb.shape[0] == n and sa.shape[1] == d + 1 and sb.shape[1] == d + 1 and gamma > 0.0
+    nsum = 9 + 6 * d + d * (d + 1) // 2
+    assert sums_a.shape[0] == nsum + d and sums_b.shape[0] == nsum + d
+    cvar = xi2 / (2.0 * gamma)
+    inv_rate = 1.0 / rate
+    g = carray(_stack(dims, 1, np.float64), d)
+    z = carray(_stack(dims, 2, np.float64), 2 * d)
+    perp = carray(_stack(dims, 1, np.float64), d)
+    perp0 = carray(_stack(dims, 1, np.float64), d)
+    sig_v = carray(_stack(dims, 1, np.float64), d)
+    sig0 = carray(_stack(dims, 1, np.float64), d)
+    ring_i = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
+    ring_j = carray(_stack(LOOKAHEAD, 1, np.int64), LOOKAHEAD)
+    acc_a = carray(_stack(dims, 12, np.float64), 12 * d)
+    acc_b = carray(_stack(dims, 12, np.float64), 12 * d)
+    off_a = carray(_stack(dims, 1, np.float64), d)
+    off_b = carray(_stack(dims, 1, np.float64), d)
+    oi = carray(_stack(dims, 1, np.float64), d)
+    oj = carray(_stack(dims, 1, np.float64), d)
+    for c in range(nsum):
+        acc_a[c] = sums_a[c]
+        acc_b[c] = sums_b[c]
+    for c in range(d):
+        off_a[c] = sums_a[nsum + c]
+        off_b[c] = sums_b[nsum + c]
+    for c in range(2 * d):
+        z[c] = 0.0
+    S = load(st, 0)
+    Si = load(st, 4)
+    for k in range(min(LOOKAHEAD, n_att)):
+        ring_i[k], ring_j[k], Si = _pair(Si, n)
+        prefetch(sa, ring_i[k])
+        prefetch(sa, ring_j[k])
+        prefetch(sb, ring_i[k])
+        prefetch(sb, ring_j[k])
+    coll_a = coll_b = 0
+    exc_a = exc_b = 0
+    gseen_a = gseen_b = 0.0
+    half = 0.5 * (1.0 + alpha)
+    w = 0.0
+    u = 0.0
+    for k in range(n_att):
+        slot = k & (LOOKAHEAD - 1)
+        i = ring_i[slot]
+        j = ring_j[slot]
+        if k + LOOKAHEAD < n_att:
+            a, b, Si = _pair(Si, n)
+            ring_i[slot] = a
+            ring_j[slot] = b
+            prefetch(sa, a)
+            prefetch(sa, b)
+            prefetch(sb, a)
+            prefetch(sb, b)
+        dt, S = exponential(S)
+        dt *= inv_rate
+        t += dt
+        F *= _expneg(gamma * dt)
+        if F < 1e-16:                                     # as exact_chunk: rebase, sums from scratch
+            _rebase(sa, F, d)
+            _rebase(sb, F, d)
+            F = 1.0
+            _tally_all(sa, d, acc_a)
+            _tally_all(sb, d, acc_b)
+        Finv = 1.0 / F
+        if xi2 > 0.0:
+            for c in range(2 * d):
+                z[c], S = normal(S)
+        if ihs:
+            w, S = uniform(S)
+            u, S = uniform(S)
+            S = unit_vector(S, perp0, d)
+        else:
+            S = unit_vector(S, sig0, d)
+        ca, ea, gna = _pair_move(sa, acc_a, off_a, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ihs, gmax,
+                                 w, u, perp0, sig0, g, perp, sig_v, half)
+        cb, eb, gnb = _pair_move(sb, acc_b, off_b, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ihs, gmax,
+                                 w, u, perp0, sig0, g, perp, sig_v, half)
+        coll_a += 1 if ca else 0
+        coll_b += 1 if cb else 0
+        exc_a += 1 if ea else 0
+        exc_b += 1 if eb else 0
+        if gna > gseen_a:
+            gseen_a = gna
+        if gnb > gseen_b:
+            gseen_b = gnb
+    for c in range(nsum):
+        sums_a[c] = acc_a[c]
+        sums_b[c] = acc_b[c]
+    store(st, 0, S)
+    store(st, 4, Si)
+    return t, F, coll_a, coll_b, exc_a, exc_b, gseen_a, gseen_b
 
 
 @njit(cache=True)
@@ -770,6 +1049,71 @@ def _remove_mean(s, dims):
     for p in range(n):
         for c in range(d):
             s[p, c] -= mean[c]
+
+
+@njit(cache=True)
+def load_state(s, dims, v, clock, sums=None, full=True):
+    """s[:, :d] = v and every clock s[:, d] = ``clock`` in one pass (the numbers of the NumPy assignments);
+    with ``sums`` (the ``sums`` option's array) the running sums of the state in the same pass (those of
+    ``tally_rebase``; ``full`` False: the sums of T alone), the offset zero."""
+    d = len(dims)
+    if sums is not None:
+        for c in range(sums.shape[0]):
+            sums[c] = 0.0
+    uniform = False
+    if sums is not None:
+        uniform = full and clock == 1.0     # every clock 1: the sums of each weight G^k are the same monomial sums
+    T = d * (d + 1) // 2
+    nf = float(s.shape[0])
+    mono = carray(_stack(dims, 12, np.float64), 12 * d)        # sum v_c, v_x v_c, |v|^2, |v|^2 v_c, v_a v_b, |v|^4
+    for c in range(12 * d):
+        mono[c] = 0.0
+    for p in range(s.shape[0]):
+        for c in range(d):
+            s[p, c] = v[p, c]
+        s[p, d] = clock
+        if uniform:
+            ww = 0.0
+            for c in range(d):
+                ww += s[p, c] * s[p, c]
+            vx = s[p, 0]
+            h = ww * vx
+            mono[3 * d] += ww
+            mono[3 * d + 1] += h
+            mono[3 * d + 2] += ww * ww
+            o = 3 * d + 3
+            for c in range(d):
+                x = s[p, c]
+                mono[c] += x
+                mono[d + c] += vx * x
+                mono[2 * d + c] += ww * x
+                for k in range(c, d):
+                    mono[o] += x * s[p, k]
+                    o += 1
+        elif sums is not None:
+            if full:
+                _tally_add(sums, s, p, d, clock, 1.0)
+            else:
+                _tally_add_T(sums, s, p, d, clock)
+    if uniform:                          # the layout of _tally_add (G = 1: each weight's sum is the plain sum)
+        sums[d] = nf
+        sums[d + 1] = mono[0]
+        sums[d + 2] = nf
+        sums[2 * d + 3] = mono[3 * d]
+        sums[2 * d + 4] = nf
+        sums[4 * d + 5] = mono[3 * d]
+        sums[4 * d + 6] = mono[3 * d + 1]
+        sums[4 * d + 7] = nf
+        sums[6 * d + 8 + T] = mono[3 * d + 2]
+        for c in range(d):
+            sums[c] = mono[c]
+            sums[d + 3 + c] = mono[c]
+            sums[2 * d + 5 + c] = mono[c]
+            sums[3 * d + 5 + c] = mono[d + c]
+            sums[4 * d + 8 + c] = mono[c]
+            sums[5 * d + 8 + T + c] = mono[2 * d + c]
+        for k in range(T):
+            sums[5 * d + 8 + k] = mono[3 * d + 3 + k]
 
 
 @njit(cache=True, inline="always")
@@ -821,6 +1165,40 @@ def conditional_flux(s, dims, t, F, gamma, xi2):
     """``conditional_moments`` and the heat flux: (T, <v^4>, <|v|^2 v_x / 2>), from
     E[|v|^2 v_x] = e v_x (e^2 |v|^2 + (d + 2) var) (dsmc/heatflux.py)."""
     return _conditional(s, dims, t, F, gamma, xi2, True)
+
+
+@njit(cache=True)
+def conditional_T(s, dims, t, F, gamma, xi2):
+    """The T of ``conditional_flux`` alone, with the same changes to the state (the mean of the stored
+    velocities removed, the clocks rebased with drag) and the same number, in two passes instead of three
+    (the subtraction of the mean and the sum of T in one)."""
+    n = s.shape[0]
+    d = len(dims)
+    mean = carray(_stack(dims, 1, np.float64), d)
+    for c in range(d):
+        mean[c] = 0.0
+    for p in range(n):
+        for c in range(d):
+            mean[c] += s[p, c]
+    for c in range(d):
+        mean[c] /= n
+    cvar = xi2 / (2.0 * gamma) if gamma > 0.0 else xi2
+    s2 = 0.0
+    for p in range(n):
+        ww = 0.0
+        for c in range(d):
+            s[p, c] -= mean[c]
+            ww += s[p, c] * s[p, c]
+        if gamma > 0.0:
+            e = F * s[p, d]
+            s[p, d] = e
+            e2 = e * e
+            var = cvar * max(0.0, (1.0 - e) * (1.0 + e))
+        else:
+            e2 = 1.0
+            var = cvar * max(0.0, t - s[p, d])
+        s2 += e2 * ww + d * var
+    return s2 / (n * d)
 
 
 @njit(cache=True)
@@ -913,3 +1291,124 @@ def split_step(v, dt, n_coll, pi, pj, sig, ou, alpha, gamma, xi2):
             dv = half * sg * sig[k, c] / nn
             v[i, c] -= dv
             v[j, c] += dv
+
+
+# --- prepared states of the heat-flux method (measurements/heat_states.py: typed_state) ------------
+
+@njit(cache=True)
+def typed_sites(pops, K, w, c, eps, reflect, u, u2, stretch, iso, out):
+    """The site loop of heat_states.typed_state, one pass, the same arithmetic as its NumPy form (bit for
+    bit, tested): site i takes population k < K of ``pops`` (K, m, d) where the running sum of
+    w_k (1 + c_k eps x0) first exceeds u[i] (x0 = pops[0, i, 0], or 1 if ``iso``), into out[i]; unless
+    ``iso``: reflected (v -> -v) if u2[i] < max(0, -e), e = c_k eps (v_x - x0) - reflect eps v_x, then
+    v -> v - stretch eps v_x v and v_x += eps. Returns the smallest type probability met (< 0: eps too
+    large, the caller refuses)."""
+    m = pops.shape[1]
+    d = pops.shape[2]
+    pmin = math.inf
+    re = reflect * eps
+    se = stretch * eps
+    for i in range(m):
+        x0 = 1.0 if iso else pops[0, i, 0]
+        acc = 0.0
+        kk = 0                          # the number of running sums at or below u[i] (NumPy's form; no branch)
+        ui = u[i]
+        for k in range(K):
+            P = w[k] * (1.0 + c[k] * eps * x0)
+            pmin = min(pmin, P)
+            acc += P
+            if k < K - 1:
+                kk += 1 if ui >= acc else 0
+        for a in range(d):
+            out[i, a] = pops[kk, i, a]
+        if iso:
+            continue
+        vx = out[i, 0]
+        e = c[kk] * eps * (vx - x0) - re * vx
+        sgn = -1.0 if u2[i] < max(0.0, -e) else 1.0       # reflected: v -> -v (x * -1.0 is exact)
+        for a in range(d):
+            out[i, a] *= sgn
+        if stretch != 0.0:
+            h = se * out[i, 0]
+            for a in range(d):
+                out[i, a] -= h * out[i, a]
+        out[i, 0] += eps
+    return pmin
+
+
+@njit(cache=True)
+def couple_scatter(out, order, ref, r_ref, r_o):
+    """out[order[k]] = ref[k] * (r_o[k] / r_ref[k]) for every k (heat_states.Coupling: the reference's
+    particles in speed order, given the speeds r_o of the other population in the same order)."""
+    d = ref.shape[1]
+    for k in range(order.shape[0]):
+        f = r_o[k] / r_ref[k]
+        p = order[k]
+        for c in range(d):
+            out[p, c] = ref[k, c] * f
+
+
+@njit(cache=True)
+def radix_argsort(x):
+    """np.argsort(x, kind="stable") of a float array without NaNs and without both -0.0 and +0.0 (the
+    only ties it orders differently): a least-significant-digit radix sort of the order-preserving
+    integer keys, 16 bits per pass (stable, 4 passes; ~2x faster than NumPy's at N = 10^5, measured)."""
+    n = x.shape[0]
+    bits = x.view(np.uint64)
+    top = uint64(1) << uint64(63)
+    key = np.empty(n, dtype=np.uint64)
+    for i in range(n):
+        u = bits[i]
+        key[i] = ~u if u & top else u | top
+    idx = np.arange(n)
+    key2 = np.empty_like(key)
+    idx2 = np.empty_like(idx)
+    cnt = np.empty(65536, dtype=np.int64)
+    mask = uint64(65535)
+    for sh in range(0, 64, 16):
+        shift = uint64(sh)
+        cnt[:] = 0
+        for i in range(n):
+            cnt[np.int64((key[i] >> shift) & mask)] += 1
+        tot = 0
+        for b in range(65536):
+            c = cnt[b]
+            cnt[b] = tot
+            tot += c
+        for i in range(n):
+            b = np.int64((key[i] >> shift) & mask)
+            q = cnt[b]
+            cnt[b] = q + 1
+            key2[q] = key[i]
+            idx2[q] = idx[i]
+        key, key2 = key2, key
+        idx, idx2 = idx2, idx
+    return idx
+
+
+@njit(cache=True)
+def radix_sort(x):
+    """np.sort(x) of a float array of non-negative numbers (speeds; no NaNs): the radix sort of
+    ``radix_argsort`` on the raw bits (in the order of the numbers when the sign bit is clear)."""
+    n = x.shape[0]
+    key = x.copy().view(np.uint64)
+    key2 = np.empty_like(key)
+    cnt = np.empty(65536, dtype=np.int64)
+    mask = uint64(65535)
+    for sh in range(0, 64, 16):
+        shift = uint64(sh)
+        cnt[:] = 0
+        for i in range(n):
+            cnt[np.int64((key[i] >> shift) & mask)] += 1
+        tot = 0
+        for b in range(65536):
+            c = cnt[b]
+            cnt[b] = tot
+            tot += c
+        for i in range(n):
+            b = np.int64((key[i] >> shift) & mask)
+            q = cnt[b]
+            cnt[b] = q + 1
+            key2[q] = key[i]
+        key, key2 = key2, key
+    return key.view(np.float64)

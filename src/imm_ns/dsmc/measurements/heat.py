@@ -32,7 +32,7 @@ import numpy as np
 from imm_ns.dsmc.driver import Measurement
 from imm_ns.dsmc.estimate import jackknife
 from imm_ns.dsmc.forecast import seconds_per_collision
-from imm_ns.dsmc.measurements.heat_states import replica, steady_base
+from imm_ns.dsmc.measurements.heat_states import _sq, replica, steady_base
 from imm_ns.dsmc.measurements.heat_theory import (HEAT_DOMAIN, heat_flux_rate, rates, shape_weights, theory_values,
                                                   theta_q)
 from imm_ns.dsmc.params import SimParams, check_sim_params, theory
@@ -45,7 +45,8 @@ DEFAULT_REPLICAS = 32
 MIN_REPLICAS = 16                 # below, the jackknife error is itself unreliable (2 replicas: 1.5 % quoted, 3.5 % real)
 MAX_REPLICAS = 4096
 GRID = 51                         # relaxation samples per replica: s = 0, 0.05, ..., 2.5 (units 1/nu_s)
-REPLICA_COST = 450.0              # seconds per replica / (N x the a2 loop's seconds per IMM collision), measured
+REPLICA_COST = 51.0               # seconds per replica / (N x the a2 loop's seconds per IMM collision), measured
+                                  # (benchmarks/dsmc_heat.py, running sums; 450 with the pass over N per measurement)
 DELTA, DELTA_S = 0.1, 0.1
 
 
@@ -156,9 +157,25 @@ class Heat(Measurement):
 
     def warmup(self):
         from imm_ns.dsmc.gas import Gas
+        from imm_ns.dsmc.measurements.heat_states import couple, spread_uniforms, typed_state
         p = self.params
-        g = Gas(SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0), 0, crn=True)
-        g.warmup()
+        small = SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0)
+        from imm_ns.dsmc.gas import chunk_pair
+        w = np.random.default_rng(0).standard_normal((1000, p.d))
+        for tally in (None, "T", "flux"):            # every kernel of the heat runs (numba compiles on first use)
+            g = Gas(small, 0, v=w, crn=True, tally=tally)
+            g.warmup()
+            g.temperature()
+            g.flux()
+        chunk_pair(Gas(small, 0, v=w, crn=True, tally="flux"), Gas(small, 0, v=w, crn=True, tally="flux"), 1.0, 1)
+        from imm_ns.dsmc.gas import particle_state
+        st = particle_state(1000, p.d)
+        typed_state(w[None], np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(1000), np.ones(1000), out=st[:, : p.d])
+        Gas(small, 0, crn=True, tally="flux", state=st).flux()
+        v = np.ones((1, 4, p.d))
+        typed_state(v, np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(4), np.ones(4))
+        couple(v[0], v[0])
+        spread_uniforms(v[0][:, 0], np.random.default_rng(0))
 
     def step(self):
         import time
@@ -171,7 +188,7 @@ class Heat(Measurement):
         self.PB.append(PB)
         self.PD.append(PD)
         self.coll.append(int(c0 + c))
-        self.Tb.append(float(np.mean(np.sum(base * base, axis=1))) / self.params.d)   # the steady sample's T
+        self.Tb.append(float(np.mean(_sq(base))) / self.params.d)   # the steady sample's T
         self.walls.append(time.perf_counter() - t0)
         self.collisions = int(sum(self.coll))
 
