@@ -3,7 +3,9 @@ run, recorded (tests/data/run_fingerprints.json) with the code of commit 9688dfc
 existed, like the a2 hashes of test_dsmc_shear.py (the steady sample of a replica is the old
 ``steady_samples(p, 1, seed)``, now ``steady_base``). Shear and transient runs are compiled-kernel runs and
 are compared bit for bit (SHA-256); the heat replica passes through NumPy and SciPy arithmetic as well,
-so its series are compared to 1e-12 relative."""
+and since the running-sum measurement (docs/dsmc_heatflux.md section 6) its heat flux is summed in another
+order than the recorded pass over N: the same collisions exactly, the series to 1e-8 of their largest value
+(measured: 1e-9 for IMM, 3e-12 for IHS; a changed collision or stream changes the collision count)."""
 import hashlib
 import json
 from pathlib import Path
@@ -38,7 +40,7 @@ def test_heat_replica_unchanged(model, d):
     t, PA, PB, coll, PD = hf.replica(p, base, 1234)
     assert coll == want["collisions"]
     for got, key in ((t, "t"), (PA, "PA"), (PB, "PB"), (PD, "PD")):
-        np.testing.assert_allclose(got, want[key], rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(got, want[key], rtol=1e-8, atol=1e-8 * float(np.max(np.abs(want[key]))))
 
 
 def test_transient_run_unchanged():
