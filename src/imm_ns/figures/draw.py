@@ -176,6 +176,16 @@ def _draw_inset(ax, inset, alpha, columns, scene, i):
         sub.set_title(inset.label, fontsize="x-small")
 
 
+_PARSER = []
+
+
+def _mathtext_parser():
+    if not _PARSER:
+        from matplotlib.mathtext import MathTextParser
+        _PARSER.append(MathTextParser("path"))   # what RendererAgg makes for itself
+    return _PARSER[0]
+
+
 PNG_COMPRESS_LEVEL = 3     # zlib level: the same pixels as the default 6 in about half the encoding time, files ~5 % larger
 
 
@@ -194,6 +204,10 @@ def _write_png(fig, buf):
             for spine in ax.spines.values():
                 spine.register_axis(None)
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    # every Agg renderer brings its own MathTextParser, whose parse cache is then per figure: one parser for
+    # the whole process lets the figures share the parses of their common labels (a pyparsing parse costs
+    # ~10 ms; plot all parses ~60 labels). The parses are read-only images: the same pixels, tested.
+    canvas.get_renderer().mathtext_parser = _mathtext_parser()
     canvas.draw()
     imsave(buf, canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi,
            pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})

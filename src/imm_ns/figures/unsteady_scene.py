@@ -102,7 +102,6 @@ class UnsteadyScene:
     output: str = ""
     figsize: tuple | None = None
     kind: str = "unsteady"
-    nan_columns: dict = field(default_factory=dict)    # column -> why it holds NaN (warned once at parse)
 
 
 def _d(v, where):
@@ -142,9 +141,8 @@ _SOLVED = {}
 
 def _solution(x, d, q, alpha, theta):
     """The normal solution (:func:`imm_ns.unsteady.solver.normal_solution`, numpy's warnings held back: the NaN
-    reasons are its ``why``) on the grid x * xi*_s(theta), computed once per process for parsing (the NaN
-    columns) and evaluating alike: ``plot`` parses before it forks its workers, which inherit it. A copy
-    each time (callers own their arrays)."""
+    reasons are its ``why``) on the grid x * xi*_s(theta), computed once per process (a scene evaluated
+    again, as by ``check`` after ``plot``, reuses it). A copy each time (callers own their arrays)."""
     import copy
     import warnings
 
@@ -159,25 +157,19 @@ def _solution(x, d, q, alpha, theta):
     return copy.deepcopy(_SOLVED[key])
 
 
-def _nan_columns(s, q, alpha, x, panels, where):
-    """{column: message} for each column of series ``s`` that will hold NaN, saying why (the reasons of
-    :func:`imm_ns.unsteady.solver.normal_solution`: no unique normal solution on that side, ...)."""
-    r = _solution(x, s.d, q, alpha, s.theta)
-    out = {}
-    for qty in dict.fromkeys(p.quantity for p in panels):
-        bad = int(np.count_nonzero(np.isnan(r[qty])))
-        if bad:
-            out[s.stem(qty)] = f"{where}: column {s.stem(qty)} is NaN at {bad} of {len(x)} grid points: {r['why'][qty]}"
-    return out
-
-
-def warn_nan_columns(scene):
-    """One :class:`~imm_ns.figures.unsteady_table.NoNormalSolutionWarning` per NaN column of ``scene``."""
+def warn_nan_columns(r, s, x, panels, where):
+    """One :class:`~imm_ns.figures.unsteady_table.NoNormalSolutionWarning` for each column of series ``s`` that
+    holds NaN in the solution ``r``, saying why (the reasons of :func:`imm_ns.unsteady.solver.normal_solution`:
+    no unique normal solution on that side, ...). Said when the scene is evaluated (in ``plot``'s worker
+    processes: the solution is computed there, in parallel, not before the fork)."""
     import warnings
 
     from imm_ns.figures.unsteady_table import NoNormalSolutionWarning
-    for message in scene.nan_columns.values():
-        warnings.warn(message, NoNormalSolutionWarning, stacklevel=2)
+    for qty in dict.fromkeys(p.quantity for p in panels):
+        bad = int(np.count_nonzero(np.isnan(r[qty])))
+        if bad:
+            warnings.warn(f"{where}: column {s.stem(qty)} is NaN at {bad} of {len(x)} grid points: {r['why'][qty]}",
+                          NoNormalSolutionWarning, stacklevel=3)
 
 
 def parse_unsteady(data, source="<config>"):
@@ -208,7 +200,7 @@ def parse_unsteady(data, source="<config>"):
             raise InputError(f"{w}.quantity: unknown quantity {_show(qty)}; allowed: {', '.join(QUANTITIES)}")
         panels.append(UPanel(qty, _label(p.get("label", ""), f"{w}.label"),
                              _pair(p["label_at"], f"{w}.label_at", kind="position") if "label_at" in p else (0.05, 0.88)))
-    series, nan_columns = [], {}
+    series = []
     for j, s in enumerate(_list(data.get("series"), f"{source}: series", most=16)):
         w = f"{source}: series[{j}]"
         s = _mapping(s, w, {"d", "theta", "label", "style", "mark_steady"})
@@ -217,7 +209,6 @@ def parse_unsteady(data, source="<config>"):
         _steady(d, q, alpha, th, w)
         series.append(USeries(d, th, _label(s.get("label", ""), f"{w}.label"), _style(s.get("style"), f"{w}.style"),
                               bool(s.get("mark_steady", True))))
-        nan_columns.update(_nan_columns(series[-1], q, alpha, x, panels, w))
     trajectories, count, cost = [], 0, 0.0
     for k, t in enumerate(_list(data.get("trajectories") or [], f"{source}: trajectories", nonempty=False, most=8)):
         w = f"{source}: trajectories[{k}]"
@@ -265,9 +256,7 @@ def parse_unsteady(data, source="<config>"):
         ylabel=_label(axes.get("ylabel", ""), f"{source}: axes.ylabel"),
         description=_str(data.get("description", ""), f"{source}: description", most=1000),
         output=output_stem(data.get("output", name), f"{source}: output"),
-        figsize=_pair(fs, f"{source}: figsize", kind=("figsize", min(len(panels), 2))) if fs is not None else None,
-        nan_columns=nan_columns)
-    warn_nan_columns(scene)           # once the whole config is valid (the evaluation could do it instead)
+        figsize=_pair(fs, f"{source}: figsize", kind=("figsize", min(len(panels), 2))) if fs is not None else None)
     return scene
 
 
@@ -287,9 +276,10 @@ def evaluate_unsteady(scene, sim="run", cache=None, resim=False, report=None, wo
     x = scene.x
     cols = {"xi_ratio": x}
     described = {}
-    for s in scene.series:
+    for j, s in enumerate(scene.series):
         xs = unsteady.steady_point(s.d, scene.q, scene.alpha, s.theta)
         solved = _solution(x, s.d, scene.q, scene.alpha, s.theta)
+        warn_nan_columns(solved, s, x, scene.panels, f"{scene.source}: series[{j}]")
         for p in scene.panels:
             cols[s.stem(p.quantity)] = np.asarray(solved[p.quantity], float)
             described[s.stem(p.quantity)] = {"model": "imm", "quantity": p.quantity, "d": s.d, "q": scene.q,
