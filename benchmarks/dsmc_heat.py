@@ -75,30 +75,41 @@ def ihs_report(folder):
         print("| " + " | ".join(row) + " |")
 
 
-def benchmark(R=24):
+def benchmark(R=24, rounds=8):
     """Collisions per second of the heat-flux runs against the a2 loop, measured in the same run, and the
-    time to kappa* +- 1 % (and 2 %) extrapolated from R replicas."""
+    time to kappa* +- 1 % (and 2 %) extrapolated from R replicas.
+
+    The two are timed alternately, ``rounds`` times (about 1 s of the a2 loop, then R / rounds replicas), and the
+    ratio is the median of the rounds' ratios: the shared machine's speed drifts by up to 1.8x between runs (an
+    a2 rate timed once before the heat runs gave 0.56, 0.62 and 0.84 in three consecutive runs)."""
+    import statistics
+
     from imm_ns.dsmc.measurements import A2, Heat
     from imm_ns.dsmc.params import SimParams
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=100_000, seed=5)
     sim = A2(p)
     sim.start()
     sim.warmup()
-    t0 = time.perf_counter()
-    while time.perf_counter() - t0 < 3:
-        sim.step()
-    base = sim.collisions / (time.perf_counter() - t0)
     h = Heat(p, {"replicas": max(16, R)})
     h.start()
     h.warmup()
-    for _ in range(R):
-        h.step()
+    ratios, bases = [], []
+    for r in range(rounds):
+        c0, t0 = sim.collisions, time.perf_counter()
+        while time.perf_counter() - t0 < 1.0:
+            sim.step()
+        base = (sim.collisions - c0) / (time.perf_counter() - t0)
+        c1, w1 = h.collisions, sum(h.walls)
+        for _ in range(R // rounds if r < rounds - 1 else R - (rounds - 1) * (R // rounds)):
+            h.step()
+        ratios.append((h.collisions - c1) / (sum(h.walls) - w1) / base)
+        bases.append(base)
     (k, _, _), err, _ = h.estimate()
     wall = sum(h.walls)
     rel = err[0] / k
-    rate = h.collisions / wall
-    print(f"a2 kernel: {base:.3e} collisions/s; heat-flux runs (captures, relaxation pairs, measurements every "
-          f"0.05/nu): {rate:.3e} collisions/s = {rate / base:.2f} x the a2 kernel (target >= 0.6)")
+    print(f"heat-flux runs (captures, relaxation pairs, running-sum measurements) against the a2 kernel, timed "
+          f"alternately in {rounds} rounds: median {statistics.median(ratios):.2f} x (rounds {min(ratios):.2f} to "
+          f"{max(ratios):.2f}; a2 {min(bases):.3g} to {max(bases):.3g} collisions/s) (target >= 0.6)")
     line = f"kappa* = {k:.4f} +- {err[0]:.4f} ({100 * rel:.2f} %) with {R} replicas of N = 1e5 in {wall:.1f} s"
     for target in (0.02, 0.01):
         need = R * (rel / target) ** 2
