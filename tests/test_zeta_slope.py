@@ -75,3 +75,14 @@ def test_shift_of_kappa_follows_the_weighted_integral():
     approx = (1.3 / (r1 - lam) ** 2 + 0.2 / (r2 - lam) ** 2) * dlam / kappa0
     assert dk == pytest.approx(approx, rel=0.1)
     assert math.isfinite(dm)
+
+
+def test_study_table_from_the_shipped_results():
+    """python -m imm_ns.studies.lambda_dsmc reads every slope from the shipped results (no run): one row per
+    IHS heat point of fig9, each measured, every shift of kappa* within half an error bar (docs/sonine.md)."""
+    from imm_ns.studies.lambda_dsmc import heat_points, table
+    rows = table().splitlines()[2:]
+    assert len(rows) == len(heat_points()) == 22
+    assert not any("not run" in r for r in rows)
+    shifts = [float(r.split("|")[8].split("±")[0]) for r in rows]
+    assert max(abs(x) for x in shifts) < 0.5 and min(shifts) < -0.2          # d = 2, alpha = 0.2: -0.24
