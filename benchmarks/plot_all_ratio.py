@@ -1,0 +1,42 @@
+"""`imm-ns plot all` against `python -c "import matplotlib.pyplot"`, interleaved (issue 17 item 14).
+
+    python benchmarks/plot_all_ratio.py [--runs 7] [--workers N]
+
+Runs the two whole processes alternately ``--runs`` times (wall time; figures into a temporary folder)
+and prints both medians and their ratio (target: at most 5). Interleaving matters on a shared machine
+whose speed drifts by tens of per cent within minutes: benchmarks/run.py times each once in a block.
+"""
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def wall(cmd):
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=7)
+    ap.add_argument("--workers", default=None)
+    a = ap.parse_args(argv)
+    base, plot = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "imm_ns.cli", "plot", "all", "--out", tmp]
+        if a.workers:
+            cmd += ["--workers", a.workers]
+        for _ in range(a.runs):
+            base.append(wall([sys.executable, "-c", "import matplotlib.pyplot"]))
+            plot.append(wall(cmd))
+    b, p = statistics.median(base), statistics.median(plot)
+    print(f"import matplotlib.pyplot: median {b:.3f} s (min {min(base):.3f}); plot all: median {p:.3f} s "
+          f"(min {min(plot):.3f}); ratio of medians {p / b:.2f} over {a.runs} interleaved runs (target <= 5)")
+
+
+if __name__ == "__main__":
+    main()
