@@ -151,6 +151,11 @@ class Gas:
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
                                      self.xi2, ihs, self.gmax)
         self.t, self.F, coll, exc, gseen = out
+        self._count(k, coll, exc, gseen, ihs)
+
+    def _count(self, k, coll, exc, gseen, ihs):
+        """The bookkeeping of ``k`` attempts: counters, and for IHS the acceptance and the majorant g_max
+        raised past the largest |g| seen if it was exceeded."""
         self.collisions += coll
         self.attempts += k
         self.exceed += exc
@@ -320,10 +325,4 @@ def chunk_pair(a, b, rate, k):
     b.st[:] = a.st
     for g, coll, exc, gseen in ((a, ca, ea, ga), (b, cb, eb, gb)):
         g.t, g.F = t, F
-        g.collisions += coll
-        g.attempts += k
-        g.exceed += exc
-        if ihs:
-            g.p_acc = max(0.05, coll / k)
-            if exc:
-                g.gmax = max(g.gmax, 1.1 * gseen)
+        g._count(k, coll, exc, gseen, ihs)

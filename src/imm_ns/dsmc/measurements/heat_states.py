@@ -244,6 +244,24 @@ def typed_state(types, w, c, eps, reflect, u, u2, stretch=0.0, iso=False, out=No
     return out
 
 
+def normal_populations(p, base, seed, delta=0.1, start=60.0, out=None):
+    """The populations of a replica on the normal solution, all at T = 1 and coupled site by site: out[0] = g0,
+    the steady sample ``base`` rescaled to T = 1 exactly; out[k] = h_k (k = 1, 2), the normal solution captured
+    on its way down at T = e^{k delta} (capture seeds 16 ``seed`` + k, from 1 + ``start`` (T - 1)), rescaled to
+    T = 1 and coupled to g0. ``out``: an array (>= 3, N, d) to fill (default a new (3, N, d) one). Used by
+    :func:`replica` and by the zeta_slope measurement (the same populations). Returns (g0's
+    :class:`Coupling`, the captures' collisions)."""
+    out = np.empty((3, len(base), p.d)) if out is None else out
+    out[0] = base / math.sqrt(float(np.mean(_sq(base))) / p.d)     # exactly T = 1, as every type
+    cp = Coupling(out[0])                                          # g0's speed ranks, once
+    coll = 0
+    for k in (1, 2):
+        w, _, c = capture(p, base, seed * 16 + k, T_target=math.exp(k * delta), start=start)
+        cp(w * math.exp(-k * delta / 2), out=out[k])
+        coll += c
+    return cp, coll
+
+
 def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0.04, t_end=2.5, dt=0.05,
             start=60.0, v_max=6.0, weights=None):
     """One replica from the steady sample ``base`` (N particles at T = 1).
@@ -273,16 +291,10 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     rng = np.random.Generator(np.random.PCG64([seed, 11]))
     n = p.particles
     xi = theory(p)[0]
-    g0 = base / math.sqrt(float(np.mean(_sq(base))) / p.d)   # exactly T = 1, as every type
-    v_max = max(v_max, float(np.max(np.abs(g0[:, 0]))) * (1 + 1e-12))
     pops = np.empty((5, n, p.d))                            # g0, h1, h2, s+, s-: the types of every run
-    pops[0] = g0
-    cp = Coupling(g0)                                       # g0's speed ranks, once
-    coll = 0
-    for k in (1, 2):
-        w, _, c = capture(p, base, seed * 16 + k, T_target=math.exp(k * delta), start=start)
-        cp(w * math.exp(-k * delta / 2), out=pops[k])
-        coll += c
+    cp, coll = normal_populations(p, base, seed, delta, start, out=pops)
+    g0 = pops[0]
+    v_max = max(v_max, float(np.max(np.abs(g0[:, 0]))) * (1 + 1e-12))
     b, h = shape_weights(p, delta, delta_s) if weights is None else weights
     if b != 0:
         sp, c1 = steady_shape(p, base, seed * 16 + 3, xi * math.exp(delta_s))
@@ -315,11 +327,10 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     }
     P = {}
     grid = dt * np.arange(int(round(t_end / dt)) + 1)
+    # the two particle states of a pair, written in place and taken over by the pair's gases; every pair
+    # reuses them (the previous pair's gases are done with them): no fresh pages to fault in
+    pair = [particle_state(n, p.d) for _ in range(2)]
     for k, (name, (types, ww, c, eps, refl, stretch)) in enumerate(runs.items()):
-        # written in place and taken over by the pair's gases; the next pair reuses the two arrays (its
-        # gases are done with them): no fresh pages to fault in
-        pair = bufs if k else [particle_state(n, p.d) for _ in range(2)]
-        bufs = pair
         for st, e in zip(pair, (eps, -eps)):
             typed_state(types, ww, c, e, refl, u, u2, stretch, iso=(name == "D"), out=st[:, : p.d])
         t, Pk, cc, M4 = relax_pair(p, *pair, seed * 16 + 9 + k, t_end, dt)

@@ -46,20 +46,16 @@ def pair_cube_means(populations, rng, pairings=PAIRINGS):
 
 
 def slope_replica(p, r, delta=DELTA, start=60.0):
-    """(d ln zeta*/d ln xi*, R1, R2, collisions) of replica ``r`` at ``p``: its steady base and captures
-    drawn exactly as in :meth:`imm_ns.dsmc.measurements.heat.Heat.step` (``child_seed`` 'steady' and
-    'replica' of the point's seed, capture seeds 16 s + 1, 16 s + 2, start 60)."""
-    from imm_ns.dsmc.measurements.heat_states import capture, couple, steady_base
+    """(d ln zeta*/d ln xi*, R1, R2, collisions) of replica ``r`` at ``p``: its steady base and captured
+    populations those of :meth:`imm_ns.dsmc.measurements.heat.Heat.step` (``child_seed`` 'steady' and
+    'replica' of the point's seed; :func:`~.heat_states.normal_populations`)."""
+    from imm_ns.dsmc.measurements.heat_states import normal_populations, steady_base
     from imm_ns.dsmc.measurements.heat_theory import theta_q
     from imm_ns.dsmc.rng import child_seed
     base, coll = steady_base(p, child_seed(p.seed, "steady", r))
     seed = child_seed(p.seed, "replica", r)
-    g0 = base / math.sqrt(float(np.mean(np.sum(base * base, axis=1))) / p.d)
-    pops = [g0]
-    for k in (1, 2):
-        w, _, c = capture(p, base, seed * 16 + k, T_target=math.exp(k * delta), start=start)
-        pops.append(couple(g0, w * math.exp(-k * delta / 2)))
-        coll += c
+    pops = np.empty((3, p.particles, p.d))
+    coll += normal_populations(p, base, seed, delta, start, out=pops)[1]
     m = pair_cube_means(pops, np.random.default_rng([seed, 23]))
     h = -(1 + theta_q(p)) * delta
     R1, R2 = m[1] / m[0], m[2] / m[0]
