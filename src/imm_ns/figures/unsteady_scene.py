@@ -136,25 +136,15 @@ def _steady(d, q, alpha, theta, where):
         raise InputError(f"{where}: {exc}") from None
 
 
-_SOLVED = {}
-
-
 def _solution(x, d, q, alpha, theta):
     """The normal solution (:func:`imm_ns.unsteady.solver.normal_solution`, numpy's warnings held back: the NaN
-    reasons are its ``why``) on the grid x * xi*_s(theta), computed once per process (a scene evaluated
-    again, as by ``check`` after ``plot``, reuses it). A copy each time (callers own their arrays)."""
-    import copy
+    reasons are its ``why``, said by :func:`warn_nan_columns`) on the grid x * xi*_s(theta)."""
     import warnings
 
     from imm_ns.unsteady.solver import normal_solution, steady_point
-    key = (np.asarray(x, float).tobytes(), d, q, alpha, theta)
-    if key not in _SOLVED:
-        if len(_SOLVED) > 64:
-            _SOLVED.clear()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            _SOLVED[key] = normal_solution(np.asarray(x, float) * steady_point(d, q, alpha, theta), d, q, alpha, theta)
-    return copy.deepcopy(_SOLVED[key])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return normal_solution(np.asarray(x, float) * steady_point(d, q, alpha, theta), d, q, alpha, theta)
 
 
 def warn_nan_columns(r, s, x, panels, where):
