@@ -43,6 +43,7 @@ def shear_state(n, d):
     return s
 
 
+TALLIES = (None, "T", "flux", "q", "m4")
 SCALARS = ("t", "F", "gmax", "p_acc", "collisions", "attempts", "exceed")
 TALLY_REBASE = 1e-3     # tally: the clocks rebased (and the sums recomputed) once F falls below
 
@@ -58,7 +59,8 @@ class Gas:
     required, no shear; ignored without drag), so that :meth:`flux` costs O(1): the same measurement as
     without, the mean of the stored velocities removed from every particle (lazily, through an offset)
     and the conditional moments at t (kernel.tally_measure); "T": the sums of T alone (a cheaper loop;
-    <v^4> and the flux NaN)."""
+    <v^4> and the flux NaN); "q" / "m4": T and the flux / T and <v^4> (the other NaN): the same as "flux"
+    except that a pair of gases (:func:`chunk_pair`) does not keep the unused quantity's sums (cheaper)."""
 
     def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None, tally=None, state=None):
         self.p = p
@@ -81,8 +83,8 @@ class Gas:
         self.n = n
         self.s = state if own else (particle_state(n, d) if self.shear is None else shear_state(n, d))
         clock = 1.0 if self.gamma > 0 else 0.0                       # every clock at t = 0
-        if tally not in (None, "T", "flux"):
-            raise ValueError(f"tally: None, 'T' or 'flux'; got {tally!r}")
+        if tally not in TALLIES:
+            raise ValueError(f"tally: None, 'T', 'flux', 'q' or 'm4'; got {tally!r}")
         self.tally = tally
         self.sums = None
         self.stale = False                       # tally: the sums recomputed before their next use
@@ -93,7 +95,7 @@ class Gas:
         else:                                                        # the same copy in one compiled pass
             if tally is not None and self.gamma > 0:                 # with the running sums
                 self.sums = np.zeros(kernel.tally_size(d))
-                kernel.load_state(self.s, self.dims, v, clock, self.sums, tally == "flux")
+                kernel.load_state(self.s, self.dims, v, clock, self.sums, tally != "T")
                 loaded = True
             else:
                 kernel.load_state(self.s, self.dims, v, clock)
@@ -140,7 +142,7 @@ class Gas:
                 self.rebase()
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
                                      self.xi2, ihs, self.gmax, None, True if self.crn else None, self.sums,
-                                     None if self.tally == "flux" else True)
+                                     True if self.tally == "T" else None)
         elif self.crn:
             out = kernel.exact_chunk(self.s, self.dims, self.t, self.F, rate, k, self.st, p.alpha, self.gamma,
                                      self.xi2, ihs, self.gmax, None, True)
@@ -205,7 +207,8 @@ class Gas:
         if self.sums is not None:
             if self.stale:
                 self.rebase()
-            return kernel.tally_measure(self.sums, self.dims, self.n, self.F, self.gamma, self.xi2, self.tally == "flux")
+            T, m4, qx = kernel.tally_measure(self.sums, self.dims, self.n, self.F, self.gamma, self.xi2, self.tally != "T")
+            return T, (math.nan if self.tally == "q" else m4), (math.nan if self.tally == "m4" else qx)
         out = kernel.conditional_flux(self.s, self.dims, self.t, self.F, self.gamma, self.xi2)
         self.F = 1.0
         return out
@@ -308,7 +311,8 @@ def chunk_pair(a, b, rate, k):
     +eps and -eps states of a heat-flux pair: crn, ``tally`` "flux", the same streams, clock, F and
     g_max): one pass of kernel.pair_chunk, each number drawn once for both -- the same states, clocks,
     streams and counters as the two calls (which are made instead when the gases do not qualify)."""
-    same = (a.sums is not None and b.sums is not None and a.tally == b.tally == "flux" and a.crn and b.crn
+    same = (a.sums is not None and b.sums is not None and a.tally == b.tally and a.tally in ("flux", "q", "m4")
+            and a.crn and b.crn
             and a.n == b.n and a.t == b.t and a.F == b.F and a.gmax == b.gmax and a.p == b.p
             and a.gamma == b.gamma and a.xi2 == b.xi2 and np.array_equal(a.st, b.st))
     if not same:
@@ -321,7 +325,8 @@ def chunk_pair(a, b, rate, k):
     p = a.p
     ihs = p.model == "ihs"
     t, F, ca, cb, ea, eb, ga, gb = kernel.pair_chunk(a.s, b.s, a.dims, a.t, a.F, rate, k, a.st, p.alpha, a.gamma,
-                                                     a.xi2, ihs, a.gmax, a.sums, b.sums)
+                                                     a.xi2, ihs, a.gmax, a.sums, b.sums,
+                                                     True if a.tally == "m4" else None, True if a.tally == "q" else None)
     b.st[:] = a.st
     for g, coll, exc, gseen in ((a, ca, ea, ga), (b, cb, eb, gb)):
         g.t, g.F = t, F

@@ -494,11 +494,13 @@ def _tally_add(acc, s, p, d, G, sign):
 
 
 @njit(cache=True, inline="always")
-def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g, full):
+def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g, full, q=True, m4=True):
     """One update of every running sum for an attempt: the terms of particles i and j at their old
     (actual) velocities ``oi``, ``oj`` and clocks Gi, Gj out, those at their new velocities (rows i, j of
     ``s``, actual) and common clock g = 1/F in (the ``_tally_add`` terms, each sum written once).
-    ``full`` False: only the sums of T (S0v, S2, S2v, S2w), the others left as they are (stale)."""
+    ``full`` False: only the sums of T (S0v, S2, S2v, S2w), the others left as they are (stale). ``q`` False
+    (with ``full``): the sums of the flux alone left stale (S1, S1x, S3, S3v, S3xv, S3w, S3wx); ``m4`` False:
+    those of <v^4> alone (S4, S4v, S4vv, S4wv, S4ww). Each kept sum gets exactly the same additions."""
     T = d * (d + 1) // 2
     g2 = g * g
     g3 = g2 * g
@@ -533,13 +535,15 @@ def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g, full):
             acc[c] += pi + pj - qi - qj
             acc[d + 3 + c] += g2 * (pi + pj) - a2 * qi - b2 * qj
         return
-    acc[d] += 2.0 * g - Gi - Gj
-    acc[d + 1] += g * (xi + xj) - Gi * yi - Gj * yj
-    acc[2 * d + 4] += 2.0 * g3 - a3 - b3
-    acc[4 * d + 5] += g3 * (wi + wj) - a3 * ui - b3 * uj
-    acc[4 * d + 6] += g3 * (wi * xi + wj * xj) - a3 * ui * yi - b3 * uj * yj
-    acc[4 * d + 7] += 2.0 * g4 - a4 - b4
-    acc[6 * d + 8 + T] += g4 * (wi * wi + wj * wj) - a4 * ui * ui - b4 * uj * uj
+    if q:
+        acc[d] += 2.0 * g - Gi - Gj
+        acc[d + 1] += g * (xi + xj) - Gi * yi - Gj * yj
+        acc[2 * d + 4] += 2.0 * g3 - a3 - b3
+        acc[4 * d + 5] += g3 * (wi + wj) - a3 * ui - b3 * uj
+        acc[4 * d + 6] += g3 * (wi * xi + wj * xj) - a3 * ui * yi - b3 * uj * yj
+    if m4:
+        acc[4 * d + 7] += 2.0 * g4 - a4 - b4
+        acc[6 * d + 8 + T] += g4 * (wi * wi + wj * wj) - a4 * ui * ui - b4 * uj * uj
     o = 5 * d + 8
     for c in range(d):
         pi = s[i, c]
@@ -548,13 +552,15 @@ def _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, g, full):
         qj = oj[c]
         acc[c] += pi + pj - qi - qj
         acc[d + 3 + c] += g2 * (pi + pj) - a2 * qi - b2 * qj
-        acc[2 * d + 5 + c] += g3 * (pi + pj) - a3 * qi - b3 * qj
-        acc[3 * d + 5 + c] += g3 * (xi * pi + xj * pj) - a3 * yi * qi - b3 * yj * qj
-        acc[4 * d + 8 + c] += g4 * (pi + pj) - a4 * qi - b4 * qj
-        acc[5 * d + 8 + T + c] += g4 * (wi * pi + wj * pj) - a4 * ui * qi - b4 * uj * qj
-        for k in range(c, d):
-            acc[o] += g4 * (pi * s[i, k] + pj * s[j, k]) - a4 * qi * oi[k] - b4 * qj * oj[k]
-            o += 1
+        if q:
+            acc[2 * d + 5 + c] += g3 * (pi + pj) - a3 * qi - b3 * qj
+            acc[3 * d + 5 + c] += g3 * (xi * pi + xj * pj) - a3 * yi * qi - b3 * yj * qj
+        if m4:
+            acc[4 * d + 8 + c] += g4 * (pi + pj) - a4 * qi - b4 * qj
+            acc[5 * d + 8 + T + c] += g4 * (wi * pi + wj * pj) - a4 * ui * qi - b4 * uj * qj
+            for k in range(c, d):
+                acc[o] += g4 * (pi * s[i, k] + pj * s[j, k]) - a4 * qi * oi[k] - b4 * qj * oj[k]
+                o += 1
 
 
 @njit(cache=True, inline="always")
@@ -842,7 +848,7 @@ def exact_chunk(s, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sh
 
 @njit(cache=True, inline="always")
 def _pair_move(s, acc, off, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ihs, gmax, w, u, perp0, sig0,
-               g, perp, sig_v, half):
+               g, perp, sig_v, half, q, m4):
     """One attempt of ``pair_chunk`` on one state: exactly the work of exact_chunk (crn, ``sums``) for the
     pair (i, j) given the attempt's draws (noise z, IHS: w, u and the direction perp0; IMM: sigma sig0).
     Returns (collided, exceeded, |g|)."""
@@ -895,19 +901,23 @@ def _pair_move(s, acc, off, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ih
             dv = f * sig0[c]
             s[i, c] -= dv
             s[j, c] += dv
-    _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, True)
+    _tally_pair(acc, s, i, j, d, oi, oj, Gi, Gj, Finv, True, q, m4)
     return collided, exceeded, gn
 
 
 @njit(cache=True)
-def pair_chunk(sa, sb, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sums_a, sums_b):
+def pair_chunk(sa, sb, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax, sums_a, sums_b, no_q=None,
+               no_m4=None):
     """exact_chunk (options ``crn`` True and ``sums``, full) on two states at once with the same draws: the
     +eps and -eps states of a heat-flux pair, which run with the same streams, attempt rate, clocks and
     g_max (heat_states.relax_pair). Every attempt's random numbers are drawn once and applied to both,
     so each state goes through exactly the operations of its own exact_chunk call (the stream ``st`` is
     left as that call would leave it; a second copy of it is the caller's to update). F, the clocks'
     factor, is common (both states start at F = 1 and rebase together). Returns (t, F, collisions a,
-    collisions b, exceedances a, exceedances b, max |g| a, max |g| b)."""
+    collisions b, exceedances a, exceedances b, max |g| a, max |g| b). ``no_q`` / ``no_m4``: omitted or None, or
+    True (a separate compilation each, pruned at compile time): the running sums of the heat flux / of <v^4>
+    alone are not kept (``_tally_pair``'s ``q`` / ``m4``; the Gas ``tally`` "m4" / "q"); every other number is
+    the same."""
     n = sa.shape[0]
     d = len(dims)
     assert sb.shape[0] == n and sa.shape[1] == d + 1 and sb.shape[1] == d + 1 and gamma > 0.0
@@ -951,6 +961,8 @@ def pair_chunk(sa, sb, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax
     half = 0.5 * (1.0 + alpha)
     w = 0.0
     u = 0.0
+    keep_q = no_q is None
+    keep_m4 = no_m4 is None
     for k in range(n_att):
         slot = k & (LOOKAHEAD - 1)
         i = ring_i[slot]
@@ -984,9 +996,9 @@ def pair_chunk(sa, sb, dims, t, F, rate, n_att, st, alpha, gamma, xi2, ihs, gmax
         else:
             S = unit_vector(S, sig0, d)
         ca, ea, gna = _pair_move(sa, acc_a, off_a, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ihs, gmax,
-                                 w, u, perp0, sig0, g, perp, sig_v, half)
+                                 w, u, perp0, sig0, g, perp, sig_v, half, keep_q, keep_m4)
         cb, eb, gnb = _pair_move(sb, acc_b, off_b, oi, oj, i, j, d, t, F, Finv, gamma, xi2, cvar, z, ihs, gmax,
-                                 w, u, perp0, sig0, g, perp, sig_v, half)
+                                 w, u, perp0, sig0, g, perp, sig_v, half, keep_q, keep_m4)
         coll_a += 1 if ca else 0
         coll_b += 1 if cb else 0
         exc_a += 1 if ea else 0

@@ -167,7 +167,8 @@ class Heat(Measurement):
             g.warmup()
             g.temperature()
             g.flux()
-        chunk_pair(Gas(small, 0, v=w, crn=True, tally="flux"), Gas(small, 0, v=w, crn=True, tally="flux"), 1.0, 1)
+        for tally in ("q", "m4"):                   # the pairs of replica()
+            chunk_pair(Gas(small, 0, v=w, crn=True, tally=tally), Gas(small, 0, v=w, crn=True, tally=tally), 1.0, 1)
         from imm_ns.dsmc.gas import particle_state
         st = particle_state(1000, p.d)
         typed_state(w[None], np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(1000), np.ones(1000), out=st[:, : p.d])

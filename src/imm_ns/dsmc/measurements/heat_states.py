@@ -23,7 +23,8 @@ from imm_ns.dsmc.measurements.heat_theory import shape_weights, theta_q
 class Relaxing:
     """A crn gas measured after every advance: T, <v^4> and the heat flux qx (``Gas.flux``: the mean of
     the stored velocities removed, then the conditional moments at t), in O(1) from the event loop's
-    running sums (``tally`` "flux", or "T": T alone, m4 and qx NaN; with drag: the same numbers as the
+    running sums (``tally`` "flux", "q" or "m4": T and both or one of the two, or "T": T alone, m4 and qx NaN;
+    with drag: the same numbers as the
     pass over N, to rounding), or by that pass (``tally`` None: cheaper where measurements are rare)."""
 
     def __init__(self, p, v, seed, bath_of=None, tally=None, flux=True, state=None):
@@ -163,13 +164,15 @@ def spread_uniforms(vx, rng):
     return u
 
 
-def relax_pair(p, v_pos, v_neg, seed, t_end, dt):
+def relax_pair(p, v_pos, v_neg, seed, t_end, dt, tally="flux"):
     """P(s) = (q+(s) - q-(s)) / 2 at s = 0, dt, ..., t_end (units 1/nu_s) of the two states relaxing
     under the ordinary dynamics with common random numbers (the same streams; the attempt rate of
     both follows their mean temperature). Divided by eps by the caller. ``v_pos``, ``v_neg``: velocities,
-    or (n, d+1) particle states (gas.particle_state) whose velocity columns hold them, taken over."""
+    or (n, d+1) particle states (gas.particle_state) whose velocity columns hold them, taken over. ``tally``:
+    the gases' running sums (Gas): "flux" both P and the <v^4> differences, "q" P alone, "m4" the <v^4>
+    differences alone (the other NaN; the same numbers, fewer sums kept per attempt)."""
     own = v_pos.shape[1] == p.d + 1
-    a, b = (Relaxing(p, None if own else v, seed, tally="flux", state=v if own else None) for v in (v_pos, v_neg))
+    a, b = (Relaxing(p, None if own else v, seed, tally=tally, state=v if own else None) for v in (v_pos, v_neg))
     out = [(a.qx - b.qx) / 2]
     m4 = [(a.m4 - b.m4) / 2]
     times = [0.0]
@@ -333,7 +336,7 @@ def replica(p, base, seed, delta=0.1, delta_s=0.1, eps_types=0.004, eps_direct=0
     for k, (name, (types, ww, c, eps, refl, stretch)) in enumerate(runs.items()):
         for st, e in zip(pair, (eps, -eps)):
             typed_state(types, ww, c, e, refl, u, u2, stretch, iso=(name == "D"), out=st[:, : p.d])
-        t, Pk, cc, M4 = relax_pair(p, *pair, seed * 16 + 9 + k, t_end, dt)
+        t, Pk, cc, M4 = relax_pair(p, *pair, seed * 16 + 9 + k, t_end, dt, tally="m4" if name == "D" else "q")
         # each pair's measurement times are its own (a chunk of attempts lasts a random time): interpolate
         # onto the common grid (found: using one pair's times for every pair and replica shifted late
         # samples by up to 0.035/nu, a run-wide error of ~3 % in kappa* that the jackknife cannot see)
