@@ -75,16 +75,20 @@ def ihs_report(folder):
         print("| " + " | ".join(row) + " |")
 
 
-def benchmark(R=24, rounds=8):
+def benchmark(R=24, slice_s=0.25):
     """Collisions per second of the heat-flux runs against the a2 loop, measured in the same run, and the
     time to kappa* +- 1 % (and 2 %) extrapolated from R replicas.
 
-    The two are timed alternately, ``rounds`` times (about 1 s of the a2 loop, then R / rounds replicas), and the
-    ratio is the median of the rounds' ratios: the shared machine's speed drifts by up to 1.8x between runs (an
-    a2 rate timed once before the heat runs gave 0.56, 0.62 and 0.84 in three consecutive runs)."""
+    Each replica (about 0.4 s) is sandwiched between two ``slice_s`` slices of the a2 loop, and its ratio is
+    its collision rate over the mean a2 rate of its two slices; the median over the R replicas is reported.
+    The shared machine's speed drifts on a scale of a second (the a2 rate alone moves between 8e6 and 1.05e7
+    per CPU second in consecutive half-second slices): one a2 timing before the heat runs gave 0.52 to 0.84 in
+    consecutive runs, alternating blocks of about 1 s gave medians 0.55 to 0.65 for the same code. The ratio of
+    the summed collisions over the summed times (the whole run) is printed beside it, and the rate of the
+    relaxation pairs alone (the runs the issue's 0.23 x was about) from the same replicas."""
     import statistics
 
-    from imm_ns.dsmc.measurements import A2, Heat
+    from imm_ns.dsmc.measurements import A2, Heat, heat_states
     from imm_ns.dsmc.params import SimParams
     p = SimParams("imm", 3, 0.5, 1.0, 0.5, 0.5, particles=100_000, seed=5)
     sim = A2(p)
@@ -93,23 +97,46 @@ def benchmark(R=24, rounds=8):
     h = Heat(p, {"replicas": max(16, R)})
     h.start()
     h.warmup()
-    ratios, bases = [], []
-    for r in range(rounds):
+    relax = [0.0, 0]                                       # the relaxation pairs' own time and collisions
+    plain = heat_states.relax_pair
+
+    def timed(*a, **k):
+        t0 = time.perf_counter()
+        out = plain(*a, **k)
+        relax[0] += time.perf_counter() - t0
+        relax[1] += out[2]
+        return out
+    heat_states.relax_pair = timed
+
+    def a2_slice():
         c0, t0 = sim.collisions, time.perf_counter()
-        while time.perf_counter() - t0 < 1.0:
+        while time.perf_counter() - t0 < slice_s:
             sim.step()
-        base = (sim.collisions - c0) / (time.perf_counter() - t0)
-        c1, w1 = h.collisions, sum(h.walls)
-        for _ in range(R // rounds if r < rounds - 1 else R - (rounds - 1) * (R // rounds)):
+        return sim.collisions - c0, time.perf_counter() - t0
+
+    ratios, rel_ratios, tot = [], [], np.zeros(4)           # a2 collisions, a2 time, heat collisions, heat time
+    try:
+        before = a2_slice()
+        for _ in range(R):
+            c1, w1, r0 = h.collisions, sum(h.walls), tuple(relax)
             h.step()
-        ratios.append((h.collisions - c1) / (sum(h.walls) - w1) / base)
-        bases.append(base)
+            after = a2_slice()
+            base = (before[0] + after[0]) / (before[1] + after[1])
+            hc, hw = h.collisions - c1, sum(h.walls) - w1
+            ratios.append(hc / hw / base)
+            rel_ratios.append((relax[1] - r0[1]) / (relax[0] - r0[0]) / base)
+            tot += (before[0] + after[0], before[1] + after[1], 2 * hc, 2 * hw)   # each slice serves two replicas
+            before = after
+    finally:
+        heat_states.relax_pair = plain
     (k, _, _), err, _ = h.estimate()
     wall = sum(h.walls)
     rel = err[0] / k
-    print(f"heat-flux runs (captures, relaxation pairs, running-sum measurements) against the a2 kernel, timed "
-          f"alternately in {rounds} rounds: median {statistics.median(ratios):.2f} x (rounds {min(ratios):.2f} to "
-          f"{max(ratios):.2f}; a2 {min(bases):.3g} to {max(bases):.3g} collisions/s) (target >= 0.6)")
+    print(f"heat-flux runs (steady samples, captures, relaxation pairs, setup) against the a2 kernel, each of {R} "
+          f"replicas between two {slice_s:g} s slices of the a2 loop: median {statistics.median(ratios):.2f} x "
+          f"(quartiles {np.percentile(ratios, 25):.2f}, {np.percentile(ratios, 75):.2f}; whole run "
+          f"{tot[2] / tot[3] / (tot[0] / tot[1]):.2f} x) (target >= 0.6); the relaxation pairs alone: median "
+          f"{statistics.median(rel_ratios):.2f} x")
     line = f"kappa* = {k:.4f} +- {err[0]:.4f} ({100 * rel:.2f} %) with {R} replicas of N = 1e5 in {wall:.1f} s"
     for target in (0.02, 0.01):
         need = R * (rel / target) ** 2
