@@ -86,3 +86,25 @@ def test_study_table_from_the_shipped_results():
     assert not any("not run" in r for r in rows)
     shifts = [float(r.split("|")[8].split("±")[0]) for r in rows]
     assert max(abs(x) for x in shifts) < 0.5 and min(shifts) < -0.2          # d = 2, alpha = 0.2: -0.24
+    mu = [float(r.split("|")[9]) for r in rows]                               # every point, the threshold's too
+    assert max(abs(x) for x in mu) < 0.5 and min(mu) < -0.2
+    theta = [r.split("|")[10].strip() for r in rows]
+    assert all((t == "— (θ = 0)") == r.startswith("| threshold") for t, r in zip(theta, rows))
+    bound = [abs(float(t)) for t in theta if t != "— (θ = 0)"]
+    assert len(bound) == 10 and max(bound) < 0.3 and max(bound) > 0.1           # 320 replicas, d = 2, alpha = 0.2: +0.20
+
+
+def test_theta_part_is_cbs_sonine_remainder():
+    """lambda_dsmc.theta_part is c_B minus its s part nu zeta* (1 - s_Sonine): what rates() adds beyond the
+    slope; zero at the threshold, and dropping it moves mu* only (kappa* depends on lam alone)."""
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients
+    from imm_ns.studies.lambda_dsmc import theta_part, theta_part_shift
+    p = SimParams("ihs", 2, 0.3, 1.0, 0.5, 0.5, particles=100_000, seed=1)
+    nu, lam, cb = rates(p)
+    zeta = float(_coefficients(p)["zeta"][0])
+    assert cb == pytest.approx(nu * zeta * (1 - slope_theory(p)) + theta_part(p), rel=1e-9)
+    assert 1e-4 < abs(theta_part(p) / cb) < 1e-2
+    assert theta_part(SimParams("ihs", 2, 0.3, "threshold", 0.0, 0.5)) == 0.0
+    t = 0.05 * np.arange(51)
+    entry = {"t": list(t), "P_A": list(-np.exp(-2 * t / nu)), "P_B": list(0.1 * np.exp(-2 * t / nu))}
+    assert theta_part_shift(entry, p) != 0.0

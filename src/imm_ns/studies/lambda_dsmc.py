@@ -12,8 +12,9 @@ the a2-dependent parts of lam (the temperature mode's relaxation rate) and c_B:
 ``zeta_slope`` (:mod:`imm_ns.dsmc.measurements.zeta_slope`) measures s on the heat-flux replicas' own
 captured populations, without the Sonine expansion. With the measured s in place of the theory's, the
 estimator is rerun on the stored mean relaxation functions of each shipped heat-flux result: the change
-of kappa* (and, at the threshold, where theta = 0 and c_B's Sonine part is -nu zeta* s alone, of mu*) is
-the error the Sonine inputs make, in units of the result's error bar.
+of kappa* and mu* is the error the Sonine s makes, in units of the result's error bar. Away from the
+threshold c_B has a second Sonine part, -nu zeta*'(a2) theta/(1+q) d a2/d theta, not measured: its effect
+is bounded by the change of mu* with that part dropped altogether (:func:`theta_part_shift`).
 
 ``python -m imm_ns.studies.lambda_dsmc [--cache DIR] [--workers N] [--replicas R] [--run]`` prints the
 table of docs/sonine.md ("Theory inputs of the estimator"); without ``--run`` only stored slopes are used.
@@ -29,10 +30,20 @@ import numpy as np
 REPLICAS = 128
 
 
+def _rerun(entry, p, inputs):
+    """(kappa*, mu*) of the estimator on the stored mean relaxation functions of ``entry``, with the theory
+    inputs (nu, lam, c_B) = ``inputs`` (None: the cache key's own)."""
+    from imm_ns.dsmc.measurements.heat import coefficients_from
+    t = np.asarray(entry["t"], float)
+    PA, PB = (np.repeat(np.asarray(entry[k], float)[None, :], 2, 0) for k in ("P_A", "P_B"))
+    k, m, _ = coefficients_from(t, PA, PB, p) if inputs is None else coefficients_from(t, PA, PB, p, inputs=inputs)
+    return k, m
+
+
 def shifts(entry, p, slope):
     """(d kappa*, d mu*) of the stored heat-flux result ``entry`` at ``p`` if its estimator used the
-    measured d ln zeta*/d ln xi* = ``slope`` instead of the theory's (mu*: NaN away from the threshold,
-    where c_B has a theta-derivative part not measured here)."""
+    measured d ln zeta*/d ln xi* = ``slope`` instead of the theory's: lam and the s part of c_B,
+    nu zeta* (1 - s), moved (c_B's theta part, away from the threshold, kept: :func:`theta_part_shift`)."""
     from imm_ns.dsmc.measurements.heat import coefficients_from
     from imm_ns.dsmc.measurements.heat_theory import _coefficients, at_threshold, rates, theta_q
     from imm_ns.dsmc.measurements.zeta_slope import slope_theory
@@ -40,12 +51,34 @@ def shifts(entry, p, slope):
     zeta = float(_coefficients(p)["zeta"][0])
     ds = slope - slope_theory(p)
     d_lam = -(1 + theta_q(p)) * nu * zeta * ds
-    d_cb = -nu * zeta * ds if at_threshold(p) else 0.0
-    t = np.asarray(entry["t"], float)
-    PA, PB = (np.repeat(np.asarray(entry[k], float)[None, :], 2, 0) for k in ("P_A", "P_B"))
-    k0, m0, _ = coefficients_from(t, PA, PB, p)
-    k1, m1, _ = coefficients_from(t, PA, PB, p, inputs=(nu, lam + d_lam, cb + d_cb))
-    return k1 - k0, (m1 - m0) if at_threshold(p) else math.nan
+    d_cb = -nu * zeta * ds
+    k0, m0 = _rerun(entry, p, None)
+    k1, m1 = _rerun(entry, p, (nu, lam + d_lam, cb + d_cb))
+    return k1 - k0, m1 - m0
+
+
+def theta_part(p):
+    """c_B's second Sonine part, -nu zeta*'(a2) theta/(1+q) d a2/d theta (IHS; 0 at the threshold, theta = 0)."""
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients, at_threshold, rates, theta_q
+    from imm_ns.models import ihs
+    if at_threshold(p):
+        return 0.0
+    nu = rates(p)[0]
+    c = _coefficients(p)
+    a2, h = float(c["a2"][0]), 1e-6
+    dz = float((ihs.cooling_rate(p.alpha, p.d, a2 + h) - ihs.cooling_rate(p.alpha, p.d, a2 - h)) / (2 * h))
+    return -nu * dz * float(c["theta"][0]) / (1 + theta_q(p)) * float(c["a2_theta"][0])
+
+
+def theta_part_shift(entry, p):
+    """d mu* of the stored result ``entry`` with c_B's theta part (:func:`theta_part`) dropped altogether: a
+    bound on what any error of that unmeasured Sonine input can do (kappa* does not depend on c_B)."""
+    from imm_ns.dsmc.measurements.heat_theory import rates
+    part = theta_part(p)
+    if part == 0.0:
+        return 0.0
+    nu, lam, cb = rates(p)
+    return _rerun(entry, p, (nu, lam, cb - part))[1] - _rerun(entry, p, None)[1]
 
 
 def _physical(m):
@@ -93,12 +126,13 @@ def table(cache=None, workers=None, replicas=REPLICAS, run=False, points=None, r
     got = run_points([m for _, m in heats], cache, only_cached=True)
     done = run_points(slopes, cache, workers=workers, only_cached=not run, report=report)
     meas = [done[k] for k in which]
-    rows = ["| condition | d | α | replicas (κ*) | d ln ζ*/d ln ξ* (DSMC) | first Sonine | Δλ/λ | Δκ*/σ(κ*) | Δμ*/σ(μ*) |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    rows = ["| condition | d | α | replicas (κ*) | d ln ζ*/d ln ξ* (DSMC) | first Sonine | Δλ/λ | Δκ*/σ(κ*) | Δμ*/σ(μ*) "
+            "| Δμ*/σ(μ*), c_B's θ part dropped |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for (cond, m), h, z in zip(heats, got, meas):
         p = m.params
         if h is None or z is None:
-            rows.append(f"| {cond} | {p.d} | {p.alpha:g} | {m.rule['replicas']} | not run | | | | |")
+            rows.append(f"| {cond} | {p.d} | {p.alpha:g} | {m.rule['replicas']} | not run | | | | | |")
             continue
         v = z.entry["values"]["zeta_slope"]
         dk, dm = shifts(h.entry, p, v["value"])
@@ -107,9 +141,10 @@ def table(cache=None, workers=None, replicas=REPLICAS, run=False, points=None, r
         zeta = float(_coefficients(p)["zeta"][0])
         dl = -(1 + theta_q(p)) * nu * zeta * (v["value"] - v["theory"]) / lam
         he = h.entry["values"]
-        mu = f"{dm / he['mu']['error']:+.2f}" if math.isfinite(dm) else "—"
+        th = "— (θ = 0)" if theta_part(p) == 0.0 else f"{theta_part_shift(h.entry, p) / he['mu']['error']:+.2f}"
         rows.append(f"| {cond} | {p.d} | {p.alpha:g} | {m.rule['replicas']} | {v['value']:.4f} ± {v['error']:.4f} | {v['theory']:.4f} | "
-                    f"{dl:+.2e} | {dk / he['kappa']['error']:+.2f} ± {dk_e / he['kappa']['error']:.2f} | {mu} |")
+                    f"{dl:+.2e} | {dk / he['kappa']['error']:+.2f} ± {dk_e / he['kappa']['error']:.2f} | "
+                    f"{dm / he['mu']['error']:+.2f} | {th} |")
     return "\n".join(rows)
 
 
