@@ -57,6 +57,12 @@ class SimParams:
     def label(self):
         return f"{self.model.upper()} d={self.d} alpha={self.alpha:g}"
 
+    @property
+    def physical(self):
+        """(model, d, alpha, xi, beta, q): the physical point, without the seed, the particles or the scheme
+        (what the theory inputs of a measurement depend on, and what several measurements share)."""
+        return (self.model, self.d, self.alpha, self.xi, self.beta, self.q)
+
 
 def check_sim_params(p, where=None):
     """Validate one DSMC point; errors name ``--option`` (command line) or ``<where>.key`` (a config)."""

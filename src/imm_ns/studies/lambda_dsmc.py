@@ -22,7 +22,6 @@ table of docs/sonine.md ("Theory inputs of the estimator"); without ``--run`` on
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 
 import numpy as np
@@ -44,8 +43,7 @@ def shifts(entry, p, slope):
     """(d kappa*, d mu*) of the stored heat-flux result ``entry`` at ``p`` if its estimator used the
     measured d ln zeta*/d ln xi* = ``slope`` instead of the theory's: lam and the s part of c_B,
     nu zeta* (1 - s), moved (c_B's theta part, away from the threshold, kept: :func:`theta_part_shift`)."""
-    from imm_ns.dsmc.measurements.heat import coefficients_from
-    from imm_ns.dsmc.measurements.heat_theory import _coefficients, at_threshold, rates, theta_q
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients, rates, theta_q
     from imm_ns.dsmc.measurements.zeta_slope import slope_theory
     nu, lam, cb = rates(p)
     zeta = float(_coefficients(p)["zeta"][0])
@@ -81,11 +79,6 @@ def theta_part_shift(entry, p):
     return _rerun(entry, p, (nu, lam, cb - part))[1] - _rerun(entry, p, None)[1]
 
 
-def _physical(m):
-    p = m.params
-    return (p.model, p.d, p.alpha, p.xi, p.beta, p.q)
-
-
 def heat_points(points=None):
     """The IHS heat-flux measurements of fig9 (all, or those at ``points``: (condition, d, alpha))."""
     from imm_ns.dsmc.measurements import Heat
@@ -107,8 +100,8 @@ def slope_points(heats, replicas=REPLICAS):
     from imm_ns.dsmc.measurements.zeta_slope import ZetaSlope
     first, which = {}, []
     for _, m in heats:
-        first.setdefault(_physical(m), len(first))
-        which.append(first[_physical(m)])
+        first.setdefault(m.params.physical, len(first))
+        which.append(first[m.params.physical])
     ms = [None] * len(first)
     for (_, m), k in zip(heats, which):
         if ms[k] is None:

@@ -10,16 +10,15 @@ from imm_ns.dsmc.params import SimParams, collision_frequency, theory
 
 
 def _per_point(fn):
-    """``fn(p, *args)`` computed once per physical point (model, d, alpha, xi, beta, q; not the seed, the
-    particles or the scheme): a figure's sweep builds each measurement's key, then its runs, from the same
-    few points (``plot all`` evaluated these 348 times for 60 points). The values are tuples of floats."""
+    """``fn(p, *args)`` computed once per physical point (``SimParams.physical``): a figure's sweep builds
+    each measurement's key, then its runs, from the same few points (``plot all`` evaluated these 348 times for 60 points). The values are tuples of floats."""
     @functools.lru_cache(maxsize=4096)
     def cached(point, *args):
         return fn(SimParams(*point), *args)
 
     @functools.wraps(fn)
     def wrapper(p, *args):
-        return cached((p.model, p.d, p.alpha, p.xi, p.beta, p.q), *args)
+        return cached(p.physical, *args)
     return wrapper
 
 
