@@ -1,7 +1,7 @@
 """Corrupt or concurrent DSMC state, for every measurement kind (issue 10, items 6-7; issue 16): a damaged,
 edited or wrong result or checkpoint is never used — it is reported once, moved aside and recomputed — a
 result that is not usable is never stored, and two identical runs at once neither collide nor compute twice.
-One store and one validation serve every kind, so every case runs for a2, eta, heat, transient and zeta_slope."""
+One store and one validation serve every kind, so every case runs for a2, eta, heat, transient, zeta_slope and zeta_slope_steady."""
 from __future__ import annotations
 
 import json
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from imm_ns.dsmc import driver
-from imm_ns.dsmc.measurements import A2, Eta, Heat, Transient, ZetaSlope
+from imm_ns.dsmc.measurements import A2, Eta, Heat, SteadySlope, Transient, ZetaSlope
 from imm_ns.dsmc.params import SimParams
 from imm_ns.dsmc.store import MAX_ENTRY_BYTES, Store, _digest, checksum
 from imm_ns.errors import RunFailed
@@ -22,7 +22,8 @@ from imm_ns.errors import RunFailed
 P = SimParams("imm", 2, 0.5, 1.0, particles=1000, seed=21)
 MAKE = {"a2": lambda: A2(P, {"samples": 1100}), "eta": lambda: Eta(P, {"samples": 1100}),
         "heat": lambda: Heat(P, {"replicas": 16}), "transient": lambda: Transient(P, 0.05, {"replicas": 3}, t_end=2.0),
-        "zeta_slope": lambda: ZetaSlope(SimParams("ihs", 2, 0.5, 1.0, particles=1000, seed=21), {"replicas": 14})}
+        "zeta_slope": lambda: ZetaSlope(SimParams("ihs", 2, 0.5, 1.0, particles=1000, seed=21), {"replicas": 14}),
+        "zeta_slope_steady": lambda: SteadySlope(SimParams("ihs", 2, 0.5, 1.0, particles=1000, seed=21), {"replicas": 14})}
 KINDS = list(MAKE)
 
 
@@ -149,7 +150,7 @@ def test_an_unusable_result_is_never_stored(tmp_path, monkeypatch):
 
 
 # --- checkpoints -----------------------------------------------------------------------------------
-STOP_AT = {"a2": 200, "eta": 200, "heat": 2, "transient": 1, "zeta_slope": 12}
+STOP_AT = {"a2": 200, "eta": 200, "heat": 2, "transient": 1, "zeta_slope": 12, "zeta_slope_steady": 12}
 
 
 def _checkpoint(tmp_path, kind):
@@ -225,7 +226,7 @@ def test_corrupt_checkpoint_restarts_afresh(tmp_path, good, kind, how):
     assert o.entry["values"] == good[kind][1]                  # the same as a run never interrupted
 
 
-@pytest.mark.parametrize("kind", ["heat", "transient", "zeta_slope"])
+@pytest.mark.parametrize("kind", ["heat", "transient", "zeta_slope", "zeta_slope_steady"])
 def test_a_checkpoint_with_more_replicas_than_the_rule_is_refused(tmp_path, good, kind):
     """'resumed ... 20 of 16 replicas done' was accepted (review): counts are checked against the rule."""
     ck = _checkpoint(tmp_path, kind)

@@ -8,7 +8,8 @@ import pytest
 from imm_ns.dsmc.driver import measure
 from imm_ns.dsmc.measurements.heat import Heat, coefficients_from
 from imm_ns.dsmc.measurements.heat_theory import rates
-from imm_ns.dsmc.measurements.zeta_slope import ZetaSlope, pair_cube_means, slope_theory
+from imm_ns.dsmc.measurements.zeta_slope import (SteadySlope, ZetaSlope, pair_cube_means, slope_theory,
+                                                 steady_slope_theory)
 from imm_ns.dsmc.params import SimParams
 from imm_ns.errors import InputError
 
@@ -20,6 +21,37 @@ def test_elastic_slope_is_zero():
     v = r["values"]["zeta_slope"]
     assert v["theory"] == 0.0
     assert abs(v["value"]) < 4 * v["error"] and v["error"] < 0.02, v
+
+
+def test_elastic_steady_slope_is_zero():
+    """alpha = 1: every steady state is the Maxwellian, so the slope along them (kind zeta_slope_steady) is 0."""
+    r = measure(SteadySlope(SimParams("ihs", 2, 1.0, 1.0, 0.5, 0.5, particles=20000, seed=3), {"replicas": 16}))
+    v = r["values"]["zeta_slope_steady"]
+    assert v["theory"] == 0.0
+    assert abs(v["value"]) < 4 * v["error"] and v["error"] < 0.02, v
+
+
+def test_steady_slope_refuses_the_threshold():
+    with pytest.raises(InputError, match="needs a drag"):
+        SteadySlope(SimParams("ihs", 2, 0.5, "threshold", 0.0, 0.5))
+
+
+def test_cb_from_the_two_slopes_is_the_estimators():
+    """c_B = nu zeta* [1 - (1 - b) s - b S_Y] (docs/sonine.md; docs/cb_slopes_independent.md) with the first
+    Sonine slopes is the c_B of heat_theory.rates, within 1 % of its theta part: Appendix B's Delta (b8,
+    linearized) and d a2/d theta (b9) are not the derivatives of one a2 whose steady curve is (b7) (0.35 %
+    apart at d = 2, alpha = 0.3: docs/cb_slopes_independent.md), and S_Y here differences (b7) itself."""
+    from imm_ns.dsmc.measurements.heat import DELTA, DELTA_S
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients, shape_weights
+    from imm_ns.studies.lambda_dsmc import theta_part
+    for p in (SimParams("ihs", 2, 0.2, 1.0, 0.5, 0.5), SimParams("ihs", 3, 0.5, 1.0, 0.5, 0.5),
+              SimParams("ihs", 2, 0.6, 2.0, 0.5, 0.5)):
+        nu, _, cb = rates(p)
+        zeta = float(_coefficients(p)["zeta"][0])
+        b = shape_weights(p, DELTA, DELTA_S)[0]
+        s, sy = slope_theory(p), steady_slope_theory(p)
+        assert 0 < b < 1 and sy != s
+        assert nu * zeta * (1 - (1 - b) * s - b * sy) == pytest.approx(cb, abs=0.01 * abs(theta_part(p)))
 
 
 def test_pair_estimator_of_the_maxwellian_cube_mean():

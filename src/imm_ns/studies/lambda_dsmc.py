@@ -39,17 +39,22 @@ def _rerun(entry, p, inputs):
     return k, m
 
 
-def shifts(entry, p, slope):
+def shifts(entry, p, slope, steady=None):
     """(d kappa*, d mu*) of the stored heat-flux result ``entry`` at ``p`` if its estimator used the
-    measured d ln zeta*/d ln xi* = ``slope`` instead of the theory's: lam and the s part of c_B,
-    nu zeta* (1 - s), moved (c_B's theta part, away from the threshold, kept: :func:`theta_part_shift`)."""
-    from imm_ns.dsmc.measurements.heat_theory import _coefficients, rates, theta_q
-    from imm_ns.dsmc.measurements.zeta_slope import slope_theory
+    measured d ln zeta*/d ln xi* = ``slope`` instead of the theory's, and (drag) the measured slope along the
+    steady states S_Y = ``steady``: lam and c_B = nu zeta* [1 - (1 - b) s - b S_Y] (docs/sonine.md) moved by
+    the differences from their first Sonine values. ``steady`` None: c_B's theta part kept at its Sonine value
+    (S_Y moved with s; at the threshold b = 0 and c_B = nu zeta* (1 - s) either way)."""
+    from imm_ns.dsmc.measurements.heat import DELTA, DELTA_S
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients, rates, shape_weights, theta_q
+    from imm_ns.dsmc.measurements.zeta_slope import slope_theory, steady_slope_theory
     nu, lam, cb = rates(p)
     zeta = float(_coefficients(p)["zeta"][0])
     ds = slope - slope_theory(p)
+    dsy = ds if steady is None else steady - steady_slope_theory(p)
+    b = shape_weights(p, DELTA, DELTA_S)[0]
     d_lam = -(1 + theta_q(p)) * nu * zeta * ds
-    d_cb = -nu * zeta * ds
+    d_cb = -nu * zeta * ((1 - b) * ds + b * dsy)
     k0, m0 = _rerun(entry, p, None)
     k1, m1 = _rerun(entry, p, (nu, lam + d_lam, cb + d_cb))
     return k1 - k0, m1 - m0
@@ -94,18 +99,24 @@ def heat_points(points=None):
     return out
 
 
-def slope_points(heats, replicas=REPLICAS):
-    """One ZetaSlope per physical point of ``heats``, with the seed and N of the first heat point there (its
-    replicas' own populations); returns (measurements, index of each heat point's measurement)."""
+def slope_points(heats, replicas=REPLICAS, kind=None):
+    """One ZetaSlope (or ``kind``: SteadySlope, drag points only) per physical point of ``heats``, with the
+    seed and N of the first heat point there (its replicas' own populations); returns (measurements, index of
+    each heat point's measurement; None where the kind does not apply)."""
+    from imm_ns.dsmc.measurements.heat_theory import at_threshold
     from imm_ns.dsmc.measurements.zeta_slope import ZetaSlope
+    kind = ZetaSlope if kind is None else kind
     first, which = {}, []
     for _, m in heats:
+        if kind is not ZetaSlope and at_threshold(m.params):
+            which.append(None)
+            continue
         first.setdefault(m.params.physical, len(first))
         which.append(first[m.params.physical])
     ms = [None] * len(first)
     for (_, m), k in zip(heats, which):
-        if ms[k] is None:
-            ms[k] = ZetaSlope(m.params, {"replicas": replicas})
+        if k is not None and ms[k] is None:
+            ms[k] = kind(m.params, {"replicas": replicas})
     return ms, which
 
 
@@ -114,18 +125,21 @@ def table(cache=None, workers=None, replicas=REPLICAS, run=False, points=None, r
     (with the part of it the slope's own error bar makes) and mu* in units of the stored result's error bars."""
     from imm_ns.dsmc.sweep import run_points
     from imm_ns.dsmc.measurements.heat_theory import _coefficients, rates, theta_q
+    from imm_ns.dsmc.measurements.zeta_slope import SteadySlope
     heats = heat_points(points)
     slopes, which = slope_points(heats, replicas)
+    steadies, which_s = slope_points(heats, replicas, SteadySlope)
     got = run_points([m for _, m in heats], cache, only_cached=True)
-    done = run_points(slopes, cache, workers=workers, only_cached=not run, report=report)
+    done = run_points(slopes + steadies, cache, workers=workers, only_cached=not run, report=report)
     meas = [done[k] for k in which]
+    meas_s = [None if k is None else done[len(slopes) + k] for k in which_s]
     rows = ["| condition | d | α | replicas (κ*) | d ln ζ*/d ln ξ* (DSMC) | first Sonine | Δλ/λ | Δκ*/σ(κ*) | Δμ*/σ(μ*) "
-            "| Δμ*/σ(μ*), c_B's θ part dropped |",
-            "|---|---|---|---|---|---|---|---|---|---|"]
-    for (cond, m), h, z in zip(heats, got, meas):
+            "| d ln ζ*/d ln ξ*ₛ, steady states (DSMC) | first Sonine | Δμ*/σ(μ*), both slopes |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for (cond, m), h, z, zs, ks in zip(heats, got, meas, meas_s, which_s):
         p = m.params
         if h is None or z is None:
-            rows.append(f"| {cond} | {p.d} | {p.alpha:g} | {m.rule['replicas']} | not run | | | | | |")
+            rows.append(f"| {cond} | {p.d} | {p.alpha:g} | {m.rule['replicas']} | not run | | | | | | | |")
             continue
         v = z.entry["values"]["zeta_slope"]
         dk, dm = shifts(h.entry, p, v["value"])
@@ -134,10 +148,17 @@ def table(cache=None, workers=None, replicas=REPLICAS, run=False, points=None, r
         zeta = float(_coefficients(p)["zeta"][0])
         dl = -(1 + theta_q(p)) * nu * zeta * (v["value"] - v["theory"]) / lam
         he = h.entry["values"]
-        th = "— (θ = 0)" if theta_part(p) == 0.0 else f"{theta_part_shift(h.entry, p) / he['mu']['error']:+.2f}"
+        if ks is None:
+            steady = "— (θ = 0) | | —"
+        elif zs is None:
+            steady = "not run | |"
+        else:
+            w = zs.entry["values"]["zeta_slope_steady"]
+            both = shifts(h.entry, p, v["value"], w["value"])[1]
+            steady = f"{w['value']:.4f} ± {w['error']:.4f} | {w['theory']:.4f} | {both / he['mu']['error']:+.2f}"
         rows.append(f"| {cond} | {p.d} | {p.alpha:g} | {m.rule['replicas']} | {v['value']:.4f} ± {v['error']:.4f} | {v['theory']:.4f} | "
                     f"{dl:+.2e} | {dk / he['kappa']['error']:+.2f} ± {dk_e / he['kappa']['error']:.2f} | "
-                    f"{dm / he['mu']['error']:+.2f} | {th} |")
+                    f"{dm / he['mu']['error']:+.2f} | {steady} |")
     return "\n".join(rows)
 
 

@@ -14,6 +14,11 @@ with the same random pairs in the three populations. At alpha = 1 the normal sol
 at every xi*: the slope is 0 exactly (tested). One step is one replica, with the streams of the heat-flux
 measurement's replica of the same number (the same g0, h1, h2 when the point and seed are a heat point's);
 rule ``{"replicas": R}``; error: the standard error over replicas.
+
+Kind ``zeta_slope_steady`` (:class:`SteadySlope`, drag only) measures the other slope c_B needs beyond the
+Sonine expansion, S_Y = d ln zeta*/d ln xi*_s along the steady states (docs/sonine.md, "c_B in measurable
+slopes": c_B = nu zeta* [1 - (1 - b) s - b S_Y]), on the replicas' own steady populations s+- at
+xi*_s e^(+-delta_s) (the Y source's, coupled to g0): S_Y ~ ln(<|v1 - v2|^3>_+ / <|v1 - v2|^3>_-) / (2 delta_s).
 """
 from __future__ import annotations
 
@@ -26,6 +31,7 @@ from imm_ns.dsmc.params import check_sim_params
 from imm_ns.errors import CorruptEntry, InputError
 
 DELTA = 0.1                      # the heat-flux replicas' capture step (heat.DELTA)
+DELTA_S = 0.1                    # and their steady states' ln xi*_s step (heat.DELTA_S)
 PAIRINGS = 8                     # random pairings of the N particles per replica
 MAX_REPLICAS = 4096
 SLOPE_COST = 80.0                # seconds per replica / (N x the IHS loop's seconds per collision), measured (d = 2,
@@ -79,10 +85,52 @@ def slope_theory(p):
     return theory(p)[0] * delta * dlnz
 
 
+def steady_slope_replica(p, r, delta_s=DELTA_S):
+    """(d ln zeta*/d ln xi*_s along the steady states, R+, R-, collisions) of replica ``r`` at ``p`` (drag):
+    the steady base of :meth:`imm_ns.dsmc.measurements.heat.Heat.step` and the steady populations s+- of
+    its :func:`~.heat_states.replica` (seeds 16 seed + 3, + 4), coupled to g0 as there; R+- = <|v1 - v2|^3>
+    of s+- over that of g0, the same pairs in the three."""
+    from imm_ns.dsmc.measurements.heat_states import Coupling, _sq, steady_base, steady_shape
+    from imm_ns.dsmc.params import theory
+    from imm_ns.dsmc.rng import child_seed
+    base, coll = steady_base(p, child_seed(p.seed, "steady", r))
+    seed = child_seed(p.seed, "replica", r)
+    xi = theory(p)[0]
+    pops = np.empty((3, p.particles, p.d))
+    pops[0] = base / math.sqrt(float(np.mean(_sq(base))) / p.d)
+    cp = Coupling(pops[0])
+    for k, sign in ((1, 1), (2, -1)):
+        w, c = steady_shape(p, base, seed * 16 + 2 + k, xi * math.exp(sign * delta_s))
+        cp(w, out=pops[k])
+        coll += c
+    m = pair_cube_means(pops, np.random.default_rng([seed, 29]))
+    Rp, Rm = m[1] / m[0], m[2] / m[0]
+    return math.log(Rp / Rm) / (2 * delta_s), float(Rp), float(Rm), int(coll)
+
+
+def steady_slope_theory(p):
+    """d ln zeta*/d ln xi*_s along the steady states in the first Sonine theory at ``p``: zeta*(a2) of Eq. (b6)
+    at the steady a2 of Eq. (b7), differenced in ln xi*_s; 0 at alpha = 1 (no cooling, a2 = 0 at every xi*_s)."""
+    from imm_ns.dsmc.params import theory
+    from imm_ns.models import ihs
+    if p.alpha == 1:
+        return 0.0
+    xi, e = theory(p)[0], 1e-4
+
+    def lnz(x):
+        return math.log(float(ihs.cooling_rate(p.alpha, p.d, float(ihs.kurtosis_steady(p.alpha, p.d, x)))))
+    return (lnz(xi * math.exp(e)) - lnz(xi * math.exp(-e))) / (2 * e)
+
+
 class ZetaSlope(Measurement):
     kind = "zeta_slope"
     version = "1"
     checkpoint_every = 4
+    quantity = "zeta_slope"                     # the key of its value in the stored result
+    slope_name = "d ln zeta*/d ln xi*"
+
+    replica = staticmethod(slope_replica)
+    theory = staticmethod(slope_theory)
 
     def __init__(self, params, rule=None):
         params = check_sim_params(params)
@@ -104,7 +152,7 @@ class ZetaSlope(Measurement):
     def step(self):
         import time
         t0 = time.perf_counter()
-        s, r1, r2, c = slope_replica(self.params, len(self.S))
+        s, r1, r2, c = self.replica(self.params, len(self.S))
         self.S.append(s)
         self.R1.append(r1)
         self.R2.append(r2)
@@ -144,14 +192,14 @@ class ZetaSlope(Measurement):
 
     def progress(self):
         n = len(self.S)
-        text = f"d ln zeta*/d ln xi* = {self.estimate()[0]:.4f} +- {self.estimate()[1]:.1e} after {n} replicas" \
+        text = f"{self.slope_name} = {self.estimate()[0]:.4f} +- {self.estimate()[1]:.1e} after {n} replicas" \
             if n > 1 else f"{n} replicas done"
         return text, n / self.rule["replicas"]
 
     def result(self):
         v, e = self.estimate()
         return {"params": self.params.as_json(), "rule": self.rule, "replicas": len(self.S),
-                "values": {"zeta_slope": {"value": v, "error": e, "theory": slope_theory(self.params)}},
+                "values": {self.quantity: {"value": v, "error": e, "theory": self.theory(self.params)}},
                 "collisions": int(self.collisions), "S": [float(x) for x in self.S],
                 "R1": [float(x) for x in self.R1], "R2": [float(x) for x in self.R2],
                 "replica_wall_s": [float(w) for w in self.walls]}
@@ -159,10 +207,10 @@ class ZetaSlope(Measurement):
     @classmethod
     def check_body(cls, body):
         R = body["replicas"]
-        if set(body["values"]) != {"zeta_slope"} or R != body["rule"]["replicas"] or \
+        if set(body["values"]) != {cls.quantity} or R != body["rule"]["replicas"] or \
                 not (len(body["S"]) == len(body["R1"]) == len(body["R2"]) == R) or \
                 not all(math.isfinite(x) for x in body["S"] + body["R1"] + body["R2"]):
-            raise CorruptEntry("zeta_slope: replica values malformed")
+            raise CorruptEntry(f"{cls.kind}: replica values malformed")
 
     def forecast(self):
         from imm_ns.dsmc.forecast import seconds_per_collision
@@ -172,3 +220,21 @@ class ZetaSlope(Measurement):
         return {"seconds": R * per, "collisions": int(R * 10 * self.params.particles),
                 "memory": 12 * self.params.particles * self.params.d * 8,
                 "basis": f"{R} replicas at ~{per:.2g} s each (this machine's measured speed)"}
+
+
+class SteadySlope(ZetaSlope):
+    """S_Y = d ln zeta*/d ln xi*_s along the steady states (:func:`steady_slope_replica`): c_B's theta part
+    measured. Drag only: without drag (the threshold) there are no steady states at other xi*_s, and theta = 0."""
+    kind = "zeta_slope_steady"
+    version = "1"
+    quantity = "zeta_slope_steady"
+    slope_name = "d ln zeta*/d ln xi*_s (steady states)"
+    replica = staticmethod(steady_slope_replica)
+    theory = staticmethod(steady_slope_theory)
+
+    def __init__(self, params, rule=None):
+        super().__init__(params, rule)
+        from imm_ns.dsmc.measurements.heat_theory import at_threshold
+        if at_threshold(self.params):
+            raise InputError("zeta_slope_steady: needs a drag (beta > 0, xi*_s above the threshold): without one "
+                             "there are no steady states at other xi*_s; allowed: beta > 0 and a number for xi")
