@@ -117,6 +117,7 @@ def benchmark(R=24, slice_s=0.25):
     ratios, rel_ratios, tot = [], [], np.zeros(4)           # a2 collisions, a2 time, heat collisions, heat time
     try:
         before = a2_slice()
+        tot[:2] += before
         for _ in range(R):
             c1, w1, r0 = h.collisions, sum(h.walls), tuple(relax)
             h.step()
@@ -125,7 +126,7 @@ def benchmark(R=24, slice_s=0.25):
             hc, hw = h.collisions - c1, sum(h.walls) - w1
             ratios.append(hc / hw / base)
             rel_ratios.append((relax[1] - r0[1]) / (relax[0] - r0[0]) / base)
-            tot += (before[0] + after[0], before[1] + after[1], 2 * hc, 2 * hw)   # each slice serves two replicas
+            tot += (*after, hc, hw)                          # every a2 slice once
             before = after
     finally:
         heat_states.relax_pair = plain
@@ -134,9 +135,9 @@ def benchmark(R=24, slice_s=0.25):
     rel = err[0] / k
     print(f"heat-flux runs (steady samples, captures, relaxation pairs, setup) against the a2 kernel, each of {R} "
           f"replicas between two {slice_s:g} s slices of the a2 loop: median {statistics.median(ratios):.2f} x "
-          f"(quartiles {np.percentile(ratios, 25):.2f}, {np.percentile(ratios, 75):.2f}; whole run "
-          f"{tot[2] / tot[3] / (tot[0] / tot[1]):.2f} x) (target >= 0.6); the relaxation pairs alone: median "
-          f"{statistics.median(rel_ratios):.2f} x")
+          f"(quartiles {np.percentile(ratios, 25):.2f}, {np.percentile(ratios, 75):.2f}), all collisions over all "
+          f"time {tot[2] / tot[3] / (tot[0] / tot[1]):.2f} x (target >= 0.6); the relaxation pairs alone (both "
+          f"states' collisions, each draw serving the two): median {statistics.median(rel_ratios):.2f} x")
     line = f"kappa* = {k:.4f} +- {err[0]:.4f} ({100 * rel:.2f} %) with {R} replicas of N = 1e5 in {wall:.1f} s"
     for target in (0.02, 0.01):
         need = R * (rel / target) ** 2

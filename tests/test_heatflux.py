@@ -294,3 +294,47 @@ def test_pair_chunk_is_two_chunks(model, d):
             assert np.array_equal(a.s, b.s) and np.array_equal(a.sums, b.sums) and np.array_equal(a.st, b.st)
             assert (a.t, a.F, a.collisions, a.exceed, a.gmax) == (b.t, b.F, b.collisions, b.exceed, b.gmax)
             assert a.flux() == b.flux()
+
+
+@pytest.mark.parametrize("tally", ["q", "m4"])
+def test_pair_tallies_keep_their_quantity_bit_for_bit(tally):
+    """Gas tally "q" (T and the flux: the A, B pairs) and "m4" (T and <v^4>: the D pair) drop the other
+    quantity's running sums in kernel.pair_chunk: every kept sum, the states, streams and counters are bit for bit
+    those of tally "flux", and the dropped quantity reads NaN (also after single chunks, a rebase, a checkpoint
+    round trip, which refuses a checkpoint of another tally)."""
+    from imm_ns.dsmc import kernel
+    from imm_ns.dsmc.gas import Gas, chunk_pair
+    from imm_ns.errors import CorruptEntry
+    d = 3
+    p = SimParams("imm", d, 0.5, 1.0, 0.5, 0.5, particles=3000, seed=3)
+    rng = np.random.default_rng(4)
+    v = rng.standard_normal((p.particles, d))
+    w = v * (1 + 0.05 * (rng.random(len(v)) < 0.3))[:, None]
+    ref = [Gas(p, 9, v=x, crn=True, tally="flux") for x in (v, w)]
+    got = [Gas(p, 9, v=x, crn=True, tally=tally) for x in (v, w)]
+    T = d * (d + 1) // 2
+    q_idx = [d, d + 1, 2 * d + 4, 4 * d + 5, 4 * d + 6] + list(range(2 * d + 5, 4 * d + 5))
+    m4_idx = [4 * d + 7, 6 * d + 8 + T] + list(range(4 * d + 8, 5 * d + 8)) + list(range(5 * d + 8, 6 * d + 8 + T))
+    dropped = m4_idx if tally == "q" else q_idx
+    kept = [k for k in range(kernel.tally_size(d)) if k not in dropped]
+    rate = ref[0].schedule(1.0)[0]
+    for step in range(12):
+        if step == 6:                                  # a single chunk each (all sums), then pairs again
+            for g in ref + got:
+                g.chunk(rate, 200)
+        else:
+            chunk_pair(*ref, rate, 300)
+            chunk_pair(*got, rate, 300)
+        for a, b in zip(ref, got):
+            assert np.array_equal(a.s, b.s) and np.array_equal(a.st, b.st) and (a.t, a.F) == (b.t, b.F)
+            assert np.array_equal(a.sums[kept], b.sums[kept])
+            (Ta, m4a, qa), (Tb, m4b, qb) = a.flux(), b.flux()
+            assert Ta == Tb
+            assert (qb == qa and math.isnan(m4b)) if tally == "q" else (m4b == m4a and math.isnan(qb))
+    saved = got[0].arrays()
+    other = Gas(p, 9, v=v, crn=True, tally="flux")
+    with pytest.raises(CorruptEntry, match="tally"):
+        other.restore(saved)
+    again = Gas(p, 9, v=v, crn=True, tally=tally)
+    again.restore(saved)
+    assert np.array_equal(again.sums, got[0].sums)

@@ -167,14 +167,21 @@ def test_every_point_run_and_replica_has_its_own_stream():
     Figs. 4-6 share, are one point), and inside a point every shear run and every replica has its own
     seed too, none equal to any point's: no two of them share the event loop's streams. (Found: shear run k
     of point n was seeded seed + n + k, so run 1 of point n and run 0 of point n + 1 started from the same
-    state with the same streams, and the d = 2 and 3 panels shared their seeds.)"""
+    state with the same streams, and the d = 2 and 3 panels shared their seeds.) The slope measurements of the
+    heat-flux estimator's inputs (fig9) are the exception by design: each measures the populations of a heat
+    point's own replicas, so it has that point's seed."""
     from imm_ns.dsmc.rng import child_seed, seed_state
     from imm_ns.figures import simulated
     from imm_ns.figures.kinds import builtin_names, load_builtin
-    points = {}
+    points, slopes = {}, []
     for name in builtin_names():
         for m in simulated.points(load_builtin(name)):
+            if m.kind.startswith("zeta_slope"):          # by design on a heat point's own streams (below)
+                slopes.append(m)
+                continue
             points[m.key()] = m
+    heat_seeds = {m.params.seed for m in points.values() if m.kind == "heat"}
+    assert slopes and all(m.params.seed in heat_seeds for m in slopes)
     seeds = {m.params.seed for m in points.values()}
     assert len(points) > 40 and len(seeds) == len(points)
     streams = set()

@@ -43,7 +43,7 @@ def test_cb_from_the_two_slopes_is_the_estimators():
     apart at d = 2, alpha = 0.3: docs/cb_slopes_independent.md), and S_Y here differences (b7) itself."""
     from imm_ns.dsmc.measurements.heat import DELTA, DELTA_S
     from imm_ns.dsmc.measurements.heat_theory import _coefficients, shape_weights
-    from imm_ns.studies.lambda_dsmc import theta_part
+    from imm_ns.dsmc.measurements.heat_inputs import theta_part
     for p in (SimParams("ihs", 2, 0.2, 1.0, 0.5, 0.5), SimParams("ihs", 3, 0.5, 1.0, 0.5, 0.5),
               SimParams("ihs", 2, 0.6, 2.0, 0.5, 0.5)):
         nu, _, cb = rates(p)
@@ -83,7 +83,7 @@ def test_imm_is_refused():
 def test_shift_of_kappa_follows_the_weighted_integral():
     """studies.lambda_dsmc.shifts reruns the estimator with lam moved: for small moves the change of kappa*
     is -(dK_A/dlam) dlam / kappa_0, dK_A/dlam = int s e^{lam s} P_A ds (trapezoid + the fitted tail)."""
-    from imm_ns.studies.lambda_dsmc import shifts
+    from imm_ns.dsmc.measurements.heat_inputs import input_shifts as shifts
     p = SimParams("ihs", 2, 0.2, "threshold", 0.0, 0.5, particles=100_000, seed=92)
     nu, lam, cb = rates(p)
     t = 0.05 * np.arange(51)
@@ -120,17 +120,20 @@ def test_study_table_from_the_shipped_results():
     assert max(abs(x) for x in shifts) < 0.5 and min(shifts) < -0.2          # d = 2, alpha = 0.2: -0.24
     mu = [float(r.split("|")[9]) for r in rows]                               # every point, the threshold's too
     assert max(abs(x) for x in mu) < 0.5 and min(mu) < -0.2
-    theta = [r.split("|")[10].strip() for r in rows]
-    assert all((t == "— (θ = 0)") == r.startswith("| threshold") for t, r in zip(theta, rows))
-    bound = [abs(float(t)) for t in theta if t != "— (θ = 0)"]
-    assert len(bound) == 10 and max(bound) < 0.3 and max(bound) > 0.1           # 320 replicas, d = 2, alpha = 0.2: +0.20
+    steady = [r.split("|")[10].strip() for r in rows]
+    assert all((t == "— (θ = 0)") == r.startswith("| threshold") for t, r in zip(steady, rows))
+    both = [float(r.split("|")[12]) for r in rows if not r.startswith("| threshold")]
+    assert len(both) == 10 and max(abs(x) for x in both) < 0.1              # both slopes measured: under 0.1 sigma
+    sy = [(float(t.split("±")[0]), float(t.split("±")[1]), float(r.split("|")[11])) for t, r in zip(steady, rows)
+          if "±" in t]
+    assert all(abs(v - th) < 5 * e for v, e, th in sy)                         # S_Y: the Sonine value is close
 
 
 def test_theta_part_is_cbs_sonine_remainder():
     """lambda_dsmc.theta_part is c_B minus its s part nu zeta* (1 - s_Sonine): what rates() adds beyond the
     slope; zero at the threshold, and dropping it moves mu* only (kappa* depends on lam alone)."""
     from imm_ns.dsmc.measurements.heat_theory import _coefficients
-    from imm_ns.studies.lambda_dsmc import theta_part, theta_part_shift
+    from imm_ns.dsmc.measurements.heat_inputs import theta_part, theta_part_shift
     p = SimParams("ihs", 2, 0.3, 1.0, 0.5, 0.5, particles=100_000, seed=1)
     nu, lam, cb = rates(p)
     zeta = float(_coefficients(p)["zeta"][0])
@@ -140,3 +143,46 @@ def test_theta_part_is_cbs_sonine_remainder():
     t = 0.05 * np.arange(51)
     entry = {"t": list(t), "P_A": list(-np.exp(-2 * t / nu)), "P_B": list(0.1 * np.exp(-2 * t / nu))}
     assert theta_part_shift(entry, p) != 0.0
+
+
+def test_shipped_measured_input_values_are_recomputed(tmp_path):
+    """imm_ns/data/heat_inputs.json (what fig9 reads) holds, for every IHS heat point of fig9, the values a fresh
+    computation from the shipped heat and slope results gives (python -m imm_ns.studies.lambda_dsmc
+    --write-inputs), keyed by those results' checksums."""
+    import json
+    from imm_ns.dsmc.measurements.heat_inputs import DERIVED
+    from imm_ns.studies.lambda_dsmc import heat_points, write_inputs
+    shipped = json.loads(DERIVED.read_text())
+    assert write_inputs(path=tmp_path / "fresh.json") == len(heat_points()) == len(shipped) == 22
+    fresh = json.loads((tmp_path / "fresh.json").read_text())
+    assert set(fresh) == set(shipped)
+    for k, v in fresh.items():
+        for q in ("kappa", "mu"):
+            assert shipped[k][q] == pytest.approx(v[q], rel=1e-10)
+
+
+def test_fig9_uses_the_measured_inputs():
+    """fig9's IHS kappa*, mu* are the stored values moved by input_shifts with the measured slopes (the stored
+    ones kept in *_sonine_inputs_*): at the threshold, d = 2, alpha = 0.2 the move is the study's -0.24 sigma
+    (kappa*), and the error bars grow by the slopes' errors only (under 1 %)."""
+    from imm_ns.dsmc.measurements.heat_inputs import input_shifts, slope_measurements
+    from imm_ns.dsmc.params import theory
+    from imm_ns.dsmc.sweep import run_points
+    from imm_ns.figures.kinds import evaluate, load_builtin
+    from imm_ns.models.imm import thermal_conductivity_elastic
+    from imm_ns.studies.lambda_dsmc import heat_points
+    cols, meta = evaluate(load_builtin("fig9"), sim="cache")
+    i = int(np.argmin(np.abs(cols["alpha"] - 0.2)))
+    new, old = cols["threshold_kappa_ratio_dsmc_ihs_d2"], cols["threshold_kappa_ratio_dsmc_ihs_sonine_inputs_d2"]
+    enew, eold = cols["threshold_kappa_ratio_dsmc_ihs_d2_err"], cols["threshold_kappa_ratio_dsmc_ihs_sonine_inputs_d2_err"]
+    (cond, m), = [(c, m) for c, m in heat_points([("threshold", 2, 0.2)])]
+    slopes, _, which, _ = slope_measurements([m])
+    h, z = run_points([m, slopes[0]], None, only_cached=True)
+    dk = input_shifts(h.entry, m.params, z.entry["values"]["zeta_slope"]["value"])[0]
+    ref = float(thermal_conductivity_elastic(2, theory(m.params)[0]))
+    assert old[i] == pytest.approx(h.entry["values"]["kappa"]["value"] / ref, rel=1e-12)
+    assert new[i] - old[i] == pytest.approx(dk / ref, rel=1e-6)
+    assert -0.3 < (new[i] - old[i]) / eold[i] < -0.2
+    ok = np.isfinite(enew)
+    assert np.all(enew[ok] >= eold[ok]) and np.all(enew[ok] < 1.01 * eold[ok])
+    assert meta["columns"]["threshold_kappa_ratio_dsmc_ihs_d2"]["estimator_inputs"].startswith("measured")

@@ -8,6 +8,8 @@
 # replicas of N = 10^5 and shear runs of N = 10^4 per point. At xi*_s = 1 the points are those of
 # Figs. 3-6 (same seeds: shipped, nothing rerun); the third column repeats xi*_s = 1 at d = 2 with 320
 # replicas per point (sigma(kappa*) about 0.8 %), where the two forms differ by 2-3.5 %.
+# The IHS kappa*, mu* points use the heat-flux estimator with its two Sonine inputs (slopes of ln zeta*)
+# replaced by their DSMC measurements (kinds zeta_slope, zeta_slope_steady: DSMC points of this figure too).
 figure: fig9
 kind: sonine
 description: "IHS Navier-Stokes coefficients by DSMC against the modified (App. B) and standard first Sonine forms, d = 2, 3"

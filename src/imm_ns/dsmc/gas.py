@@ -60,7 +60,8 @@ class Gas:
     without, the mean of the stored velocities removed from every particle (lazily, through an offset)
     and the conditional moments at t (kernel.tally_measure); "T": the sums of T alone (a cheaper loop;
     <v^4> and the flux NaN); "q" / "m4": T and the flux / T and <v^4> (the other NaN): the same as "flux"
-    except that a pair of gases (:func:`chunk_pair`) does not keep the unused quantity's sums (cheaper)."""
+    except that a pair of gases (:func:`chunk_pair`) does not keep the unused quantity's sums (cheaper). Without
+    drag (the threshold) there are no sums: every tally measures by the pass over N, both quantities."""
 
     def __init__(self, p, seed, v=None, shear=None, crn=False, bath_of=None, tally=None, state=None):
         self.p = p
@@ -274,6 +275,7 @@ class Gas:
             if self.stale:
                 self.rebase()
             out[prefix + "sums"] = self.sums.copy()
+            out[prefix + "tally"] = np.array(str(self.tally))     # "q", "m4": some sums not kept (stale)
         return out
 
     def restore(self, arrays, prefix=""):
@@ -302,13 +304,16 @@ class Gas:
             sums = arrays.get(prefix + "sums")
             if sums is None or sums.shape != self.sums.shape or sums.dtype != np.float64 or not np.all(np.isfinite(sums)):
                 raise CorruptEntry("running moment sums missing or malformed")
+            tally = arrays.get(prefix + "tally")
+            if tally is not None and str(tally) != str(self.tally):
+                raise CorruptEntry(f"running sums of tally {str(tally)!r}, not {self.tally!r}")
             self.sums[...] = sums
             self.stale = False
 
 
 def chunk_pair(a, b, rate, k):
     """``a.chunk(rate, k)`` and ``b.chunk(rate, k)`` for two gases that draw the same random numbers (the
-    +eps and -eps states of a heat-flux pair: crn, ``tally`` "flux", the same streams, clock, F and
+    +eps and -eps states of a heat-flux pair: crn, the same ``tally`` "flux", "q" or "m4", the same streams, clock, F and
     g_max): one pass of kernel.pair_chunk, each number drawn once for both -- the same states, clocks,
     streams and counters as the two calls (which are made instead when the gases do not qualify)."""
     same = (a.sums is not None and b.sums is not None and a.tally == b.tally and a.tally in ("flux", "q", "m4")

@@ -62,7 +62,7 @@ def points(scene):
     """Every DSMC measurement a scene (either kind) asks for."""
     kind = getattr(scene, "kind", "alpha")
     if kind == "sonine":
-        return [m for c in scene.conditions for m in points(scene.alpha_scene(c))]
+        return scene.dsmc_points()              # its conditions' points and the estimator's input slopes
     jobs = _transient_jobs(scene) if kind == "unsteady" else _alpha_jobs(scene)
     return [j[-1] for j in jobs]
 

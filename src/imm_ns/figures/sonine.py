@@ -12,6 +12,11 @@ columns are then renamed ``<condition>_<column>`` and joined by the relative col
 * ``<c>_<q>_standard_rel_d<d>`` = standard / modified - 1 (the modified line is 0);
 * ``<c>_<q>_dsmc_ihs_rel_d<d>``, ``_err``: IHS DSMC / modified - 1 and its 1 sigma;
 * ``<c>_<q>_dsmc_imm_rel_d<d>``, ``_err``: IMM DSMC / exact IMM theory - 1 (the estimator's control).
+
+The IHS DSMC values of kappa* and mu* are those of the heat-flux estimator with its two Sonine inputs (the
+slopes s and S_Y of ln zeta*) replaced by their DSMC measurements (kinds zeta_slope, zeta_slope_steady, also
+DSMC points of the figure; :mod:`imm_ns.dsmc.measurements.heat_inputs`), the slopes' errors included; the
+values as stored (first Sonine inputs) are kept in ``<c>_<q>_dsmc_ihs_sonine_inputs_d<d>``, ``_err``.
 """
 from __future__ import annotations
 
@@ -69,6 +74,10 @@ class SonineScene:
 
     def dims_of(self, c):
         return c.dims or self.dimensions
+
+    def dsmc_points(self):
+        """Every DSMC measurement of the figure (:func:`dsmc_points`)."""
+        return dsmc_points(self)
 
     def alpha_scene(self, c):
         """The ``kind: alpha`` scene of condition ``c``: what is evaluated (and simulated) for it."""
@@ -178,17 +187,83 @@ def parse_sonine(data, source="<config>"):
                        figsize=_pair(fs, f"{w}: figsize", kind=("figsize", len(conds))) if fs is not None else None)
 
 
+def _ihs_heat_jobs(sc):
+    """The jobs (simulated._alpha_jobs) of an alpha scene that are IHS heat-flux measurements."""
+    from imm_ns.figures.simulated import _alpha_jobs
+    return [j for j in _alpha_jobs(sc) if j[3] == "heat" and j[-1].params.model == "ihs"]
+
+
+def dsmc_points(scene):
+    """Every DSMC measurement of a sonine scene: its conditions' points and the slope measurements that
+    replace the heat-flux estimator's Sonine inputs (:func:`~imm_ns.dsmc.measurements.heat_inputs.slope_measurements`)."""
+    from imm_ns.dsmc.measurements.heat_inputs import slope_measurements
+    from imm_ns.figures.simulated import points
+    scenes = [scene.alpha_scene(c) for c in scene.conditions]
+    slopes, steadies, _, _ = slope_measurements([j[-1] for sc in scenes for j in _ihs_heat_jobs(sc)])
+    return [m for sc in scenes for m in points(sc)] + slopes + steadies
+
+
+def _input_slopes(scene, jobs, cache):
+    """For the IHS heat jobs of each condition (``jobs``: one list per condition), [(job, stored heat entry,
+    slope entry, steady-slope entry or None)] per condition, from the store only."""
+    from imm_ns.dsmc.measurements.heat_inputs import slope_measurements
+    from imm_ns.dsmc.sweep import run_points
+    from imm_ns.errors import MissingResultError
+    flat = [j for js in jobs for j in js]
+    heats = [j[-1] for j in flat]
+    slopes, steadies, which, which_s = slope_measurements(heats)
+    ms = heats + slopes + steadies
+    outs = run_points(ms, cache, only_cached=True)
+    for m, o in zip(ms, outs):
+        if o is None:
+            raise MissingResultError(f"{scene.source}: DSMC result for {m.label()} is neither shipped nor in the "
+                                     f"cache; run imm-ns plot {scene.name} (or --no-sim)")
+    Z, S = outs[len(heats): len(heats) + len(slopes)], outs[len(heats) + len(slopes):]
+    rows = []
+    for j, h, k, ks in zip(flat, outs[: len(heats)], which, which_s):
+        rows.append((j, h.entry, Z[k].entry, None if ks is None else S[ks].entry))
+    out, i = [], 0
+    for js in jobs:
+        out.append(rows[i: i + len(js)])
+        i += len(js)
+    return out
+
+
+def _measured_inputs(scene, rows, got, described):
+    """Replace, in the columns ``got`` of one condition, the IHS kappa* and mu* DSMC values by those of the
+    estimator with the measured slopes (``rows`` of :func:`_input_slopes`;
+    :func:`~imm_ns.dsmc.measurements.heat_inputs.measured_values`); the stored values move to
+    ``<q>_dsmc_ihs_sonine_inputs_d<d>``."""
+    from imm_ns.dsmc.measurements.heat_inputs import measured_values
+    from imm_ns.dsmc.params import theory
+    from imm_ns.models.imm import thermal_conductivity_elastic
+    for (stem, a, m, _, key, meas), entry, slope, steady in rows:
+        p = meas.params
+        v, e = measured_values(entry, p, slope, steady)[key]
+        ref = float(thermal_conductivity_elastic(p.d, theory(p)[0])) if m.quantity == "kappa_ratio" else 1.0
+        row = int(np.argmin(np.abs(scene.alpha - a)))
+        kept = stem.replace("_dsmc_ihs_", "_dsmc_ihs_sonine_inputs_")
+        for suffix in ("", "_err"):
+            got.setdefault(kept + suffix, np.full(len(scene.alpha), np.nan))[row] = got[stem + suffix][row]
+        got[stem][row], got[stem + "_err"][row] = v / ref, e / ref
+        described[stem]["estimator_inputs"] = "measured (zeta_slope, zeta_slope_steady)"
+        described[kept] = {**described[stem], "estimator_inputs": "first Sonine (as stored)"}
+
+
 def evaluate_sonine(scene, sim="run", cache=None, resim=False, report=None, workers=None, scheduler=None):
     """(columns, meta): every condition's alpha-scene columns, prefixed, and the relative columns."""
     from imm_ns.figures.evaluate import evaluate_alpha
     from imm_ns.figures.simulated import prefetch
     scenes = [scene.alpha_scene(c) for c in scene.conditions]
-    if sim == "run":                               # one sweep for every condition's DSMC points
-        prefetch([s for s in scenes if s.simulated], cache, resim, workers, scheduler, report)
+    if sim == "run":                               # one sweep for every condition's DSMC points (and slopes)
+        prefetch([scene], cache, resim, workers, scheduler, report)
         sim = "cache"
     cols, described = {"alpha": scene.alpha}, {}
-    for c, sc in zip(scene.conditions, scenes):
+    inputs = _input_slopes(scene, [_ihs_heat_jobs(sc) for sc in scenes], cache) if sim != "off" else None
+    for k, (c, sc) in enumerate(zip(scene.conditions, scenes)):
         got, meta = evaluate_alpha(sc, sim, cache, resim, workers, scheduler, report)
+        if inputs is not None:
+            _measured_inputs(scene, inputs[k], got, meta["columns"])
         for key, v in got.items():
             if key != "alpha":
                 cols[f"{c.name}_{key}"] = v

@@ -162,13 +162,15 @@ class Heat(Measurement):
         small = SimParams(p.model, p.d, p.alpha, p.xi, p.beta, p.q, particles=1000, seed=0)
         from imm_ns.dsmc.gas import chunk_pair
         w = np.random.default_rng(0).standard_normal((1000, p.d))
-        for tally in (None, "T", "flux"):            # every kernel of the heat runs (numba compiles on first use)
+        for tally in (None, "T"):                   # every kernel of the heat runs (numba compiles on first use)
             g = Gas(small, 0, v=w, crn=True, tally=tally)
             g.warmup()
             g.temperature()
             g.flux()
-        for tally in ("q", "m4"):                   # the pairs of replica()
-            chunk_pair(Gas(small, 0, v=w, crn=True, tally=tally), Gas(small, 0, v=w, crn=True, tally=tally), 1.0, 1)
+        for tally in ("q", "m4"):                   # the pairs of replica() (not exact_chunk with all the sums:
+            pair = [Gas(small, 0, v=w, crn=True, tally=tally) for _ in range(2)]      # nothing runs it, ~14 s)
+            chunk_pair(*pair, 1.0, 1)
+            pair[0].flux()
         from imm_ns.dsmc.gas import particle_state
         st = particle_state(1000, p.d)
         typed_state(w[None], np.ones(1), np.zeros(1), 0.0, 0.0, np.zeros(1000), np.ones(1000), out=st[:, : p.d])

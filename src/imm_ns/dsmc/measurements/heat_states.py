@@ -24,8 +24,8 @@ class Relaxing:
     """A crn gas measured after every advance: T, <v^4> and the heat flux qx (``Gas.flux``: the mean of
     the stored velocities removed, then the conditional moments at t), in O(1) from the event loop's
     running sums (``tally`` "flux", "q" or "m4": T and both or one of the two, or "T": T alone, m4 and qx NaN;
-    with drag: the same numbers as the
-    pass over N, to rounding), or by that pass (``tally`` None: cheaper where measurements are rare)."""
+    with drag only: the same numbers as the pass over N, to rounding), or by that pass (``tally`` None, and
+    without drag: cheaper where measurements are rare)."""
 
     def __init__(self, p, v, seed, bath_of=None, tally=None, flux=True, state=None):
         from imm_ns.dsmc.gas import Gas      # numba: imported where a gas is made, not by a cache lookup

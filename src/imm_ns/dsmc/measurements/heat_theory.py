@@ -14,7 +14,7 @@ def _per_point(fn):
     each measurement's key, then its runs, from the same few points (``plot all`` evaluated these 348 times for 60 points). The values are tuples of floats."""
     @functools.lru_cache(maxsize=4096)
     def cached(point, *args):
-        return fn(SimParams(*point), *args)
+        return fn(SimParams(*point), *args)       # SimParams.physical: its first six fields, in order
 
     @functools.wraps(fn)
     def wrapper(p, *args):
