@@ -212,16 +212,18 @@ def _input_slopes(scene, jobs, cache):
     flat = [j for js in jobs for j in js]
     heats = [j[-1] for j in flat]
     slopes, steadies, which, which_s = slope_measurements(heats)
-    ms = heats + slopes + steadies
+    unique = {m.key(): m for m in heats}                 # kappa* and mu* of a point: one heat result
+    ms = list(unique.values()) + slopes + steadies
     outs = run_points(ms, cache, only_cached=True)
     for m, o in zip(ms, outs):
         if o is None:
             raise MissingResultError(f"{scene.source}: DSMC result for {m.label()} is neither shipped nor in the "
                                      f"cache; run imm-ns plot {scene.name} (or --no-sim)")
-    Z, S = outs[len(heats): len(heats) + len(slopes)], outs[len(heats) + len(slopes):]
+    H = dict(zip(unique, outs))
+    Z, S = outs[len(unique): len(unique) + len(slopes)], outs[len(unique) + len(slopes):]
     rows = []
-    for j, h, k, ks in zip(flat, outs[: len(heats)], which, which_s):
-        rows.append((j, h.entry, Z[k].entry, None if ks is None else S[ks].entry))
+    for j, k, ks in zip(flat, which, which_s):
+        rows.append((j, H[j[-1].key()].entry, Z[k].entry, None if ks is None else S[ks].entry))
     out, i = [], 0
     for js in jobs:
         out.append(rows[i: i + len(js)])
@@ -237,9 +239,12 @@ def _measured_inputs(scene, rows, got, described):
     from imm_ns.dsmc.measurements.heat_inputs import measured_values
     from imm_ns.dsmc.params import theory
     from imm_ns.models.imm import thermal_conductivity_elastic
+    done = {}
     for (stem, a, m, _, key, meas), entry, slope, steady in rows:
         p = meas.params
-        v, e = measured_values(entry, p, slope, steady)[key]
+        if id(entry) not in done:                        # kappa* and mu* of one heat result: once
+            done[id(entry)] = measured_values(entry, p, slope, steady)
+        v, e = done[id(entry)][key]
         ref = float(thermal_conductivity_elastic(p.d, theory(p)[0])) if m.quantity == "kappa_ratio" else 1.0
         row = int(np.argmin(np.abs(scene.alpha - a)))
         kept = stem.replace("_dsmc_ihs_", "_dsmc_ihs_sonine_inputs_")
