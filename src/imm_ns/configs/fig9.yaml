@@ -6,8 +6,8 @@
 # IMM DSMC at the same parameters relative to the exact IMM results, the estimator's control.
 # At the threshold (beta = 0: white noise only, xi*_s = zeta*_s) the forms differ most: 32 heat-flux
 # replicas of N = 10^5 and shear runs of N = 10^4 per point. At xi*_s = 1 the points are those of
-# Figs. 3-6 (same seeds: shipped, nothing rerun); the third column repeats xi*_s = 1 at d = 2 with 320
-# replicas per point (sigma(kappa*) about 0.8 %), where the two forms differ by 2-3.5 %.
+# Figs. 3-6 (same seeds: shipped, nothing rerun); the third column repeats xi*_s = 1 at d = 2 with 400
+# replicas per point (sigma(kappa*) below 0.8 %, the issue's target), where the two forms differ by 2-3.5 %.
 # The IHS kappa*, mu* points use the heat-flux estimator with its two Sonine inputs (slopes of ln zeta*)
 # replaced by their DSMC measurements (kinds zeta_slope, zeta_slope_steady: DSMC points of this figure too).
 figure: fig9
@@ -19,8 +19,8 @@ conditions:
      alpha: [0.2, 0.3, 0.4, 0.5, 0.6, 0.8], heat_seeds: [92, 91], eta_seeds: [94, 93]}
   - {name: xi1, label: "$\\beta=1/2$, $\\xi^*_\\mathrm{s}=1$ (Figs. 3-6)", beta: 0.5, xi: 1.0,
      alpha: [0.2, 0.4, 0.6, 0.8], heat_seeds: [22, 21], eta_seeds: [12, 11]}
-  - {name: xi1p, label: "$\\xi^*_\\mathrm{s}=1$, $d=2$, 320 replicas", beta: 0.5, xi: 1.0, alpha: [0.2, 0.4],
-     replicas: 320, dimensions: [2], simulate: [kappa_ratio, mu], heat_seeds: [96, 95], eta_seeds: [98, 97]}
+  - {name: xi1p, label: "$\\xi^*_\\mathrm{s}=1$, $d=2$, 400 replicas", beta: 0.5, xi: 1.0, alpha: [0.2, 0.3, 0.4],
+     replicas: 400, dimensions: [2], simulate: [kappa_ratio, mu], heat_seeds: [96, 95], eta_seeds: [98, 97]}
 quantities: [kappa_ratio, mu, eta_ratio]
 dimensions: [2, 3]
 simulated: {validate_imm: true}
