@@ -149,3 +149,45 @@ def test_fig2_has_difference_insets_and_bad_insets_are_one_line_errors():
     bad["axes"]["legend"] = "somewhere"
     with pytest.raises(InputError, match="axes.legend: unknown location"):
         parse_config(bad, "fig2.yaml")
+
+
+def _fig3(**changes):
+    data = yaml.safe_load(find_config("fig3").read_text())
+    for key, value in changes.items():
+        if key == "xi":
+            data["params"]["xi"] = value
+        else:
+            data[key] = value
+    return data
+
+
+def test_labels_follow_xi_and_a_contradicting_literal_is_warned_once():
+    """A description with <xi> shows the config's xi*_s (any number of digits, no warning: the filled value is
+    shown to 6 digits, and was once re-read and warned about, found by the fuzzed configs); a literal
+    "xi*_s = 0.62" with another xi is warned about, naming where."""
+    import warnings
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        scene = parse_config(_fig3(xi=1.2345678, description="eta vs alpha, xi*_s = <xi>"), "c.yaml")
+    assert not w and "xi*_s = 1.23457" in scene.description
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        parse_config(_fig3(xi=1.0, description="eta vs alpha, xi*_s = 0.62"), "c.yaml")
+    assert len(w) == 1 and "c.yaml" in str(w[0].message) and "says xi*_s = 0.62" in str(w[0].message)
+
+
+def test_a_bad_config_gets_its_error_alone():
+    """Warnings raised while parsing a config that then fails are not shown: the error is the one line."""
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+    data = _fig3(xi=1.0, description="eta vs alpha, xi*_s = 0.62")
+    data["alpha"]["num"] = 5                                  # the DSMC alpha 0.2 is then off the grid
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = Path(tmp) / "c.yaml"
+        cfg.write_text(yaml.safe_dump(data))
+        r = subprocess.run([sys.executable, "-m", "imm_ns.cli", "plot", "--config", str(cfg), "--out",
+                            str(Path(tmp) / "out"), "--no-sim"], capture_output=True, text=True)
+    err = r.stderr.splitlines()
+    assert r.returncode == 2 and len(err) == 1 and err[0].startswith("imm-ns: error: ") and "alpha grid" in err[0], r.stderr

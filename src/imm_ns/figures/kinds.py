@@ -27,7 +27,19 @@ def kind_of(scene):
 
 def parse_config(data, source="<config>"):
     """The scene of the loaded YAML document ``data``: a :class:`.scene.Scene` (``kind: alpha``, the
-    default) or an :class:`.unsteady_scene.UnsteadyScene` (``kind: unsteady``)."""
+    default) or an :class:`.unsteady_scene.UnsteadyScene` (``kind: unsteady``). Warnings raised while parsing
+    (a label contradicting the parameters) are shown only if the config parses: a bad config gets its
+    one-line error alone."""
+    import warnings
+    with warnings.catch_warnings(record=True) as held:
+        warnings.simplefilter("always")
+        scene = _parse_config(data, source)
+    for w in held:
+        warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return scene
+
+
+def _parse_config(data, source):
     w = str(source)
     if data is None:
         raise InputError(f"{w}: the config is empty; expected a YAML mapping with the keys figure, params, alpha, "

@@ -243,7 +243,7 @@ def fill_labels(text, values, where):
     import warnings
     out = PLACEHOLDER.sub(lambda m: _shown_value(values[m.group(1)]) if m.group(1) in values else m.group(0), text)
     xi = values.get("xi")
-    for m in STATED_XI.finditer(out):
+    for m in STATED_XI.finditer(text):              # the literal values only: a filled <xi> is shown to 6 digits
         stated = float(m.group(1))
         if isinstance(xi, (int, float)) and not math.isclose(stated, xi, rel_tol=1e-9):
             warnings.warn(f"{where} says xi*_s = {m.group(1)}, but the config's xi is {xi:g}: write <xi> to have it "
