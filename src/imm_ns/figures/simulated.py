@@ -93,23 +93,28 @@ def _alpha_jobs(scene):
     return jobs
 
 
+def reference(quantity, params):
+    """What a DSMC value of ``quantity`` is divided by in the figure's columns: the theory lines' elastic
+    reference for the ratios (eta_ratio, kappa_ratio, at the point's xi*_s, itself at the threshold), else 1."""
+    from imm_ns.dsmc.params import theory
+    from imm_ns.models.imm import shear_viscosity_elastic, thermal_conductivity_elastic
+    if quantity == "eta_ratio":
+        return float(shear_viscosity_elastic(params.d, theory(params)[0]))
+    if quantity == "kappa_ratio":
+        return float(thermal_conductivity_elastic(params.d, theory(params)[0]))
+    return 1.0
+
+
 def alpha_columns(scene, sim, cache, resim, workers, scheduler, described, report=None):
     """The DSMC columns of an alpha scene: value, error, xi reached, N and samples (or replicas) at the
     simulated alpha (NaN elsewhere)."""
-    from imm_ns.dsmc.params import theory
-    from imm_ns.models.imm import shear_viscosity_elastic, thermal_conductivity_elastic
     jobs = _alpha_jobs(scene)
     outs = run([j[-1] for j in jobs], sim, cache, resim, workers, scheduler, report, scene)
     out = {}
     for (stem, a, m, kind, key, meas), o in zip(jobs, outs):
         e, params = o.entry, meas.params
         v = e["values"][key]
-        ref = 1.0
-        xi_s = theory(params)[0]                                  # xi*_s itself at the threshold
-        if m.quantity == "eta_ratio":
-            ref = float(shear_viscosity_elastic(params.d, xi_s))     # the theory lines' reference
-        elif m.quantity == "kappa_ratio":
-            ref = float(thermal_conductivity_elastic(params.d, xi_s))
+        ref = reference(m.quantity, params)
         row = int(np.argmin(np.abs(scene.alpha - a)))
         for suffix, value in zip(SIM_FIELDS, (v["value"] / ref, v["error"] / ref, e["xi_reached"], params.particles,
                                               e.get("samples", e.get("replicas")))):

@@ -205,25 +205,13 @@ def dsmc_points(scene):
 
 def _input_slopes(scene, jobs, cache):
     """For the IHS heat jobs of each condition (``jobs``: one list per condition), [(job, stored heat entry,
-    slope entry, steady-slope entry or None)] per condition, from the store only."""
-    from imm_ns.dsmc.measurements.heat_inputs import slope_measurements
-    from imm_ns.dsmc.sweep import run_points
-    from imm_ns.errors import MissingResultError
+    slope entry, steady-slope entry or None)] per condition, from the store only (a missing one: the error of
+    every figure's missing DSMC result)."""
+    from imm_ns.dsmc.measurements.heat_inputs import stored_inputs
+    from imm_ns.figures.simulated import run
     flat = [j for js in jobs for j in js]
-    heats = [j[-1] for j in flat]
-    slopes, steadies, which, which_s = slope_measurements(heats)
-    unique = {m.key(): m for m in heats}                 # kappa* and mu* of a point: one heat result
-    ms = list(unique.values()) + slopes + steadies
-    outs = run_points(ms, cache, only_cached=True)
-    for m, o in zip(ms, outs):
-        if o is None:
-            raise MissingResultError(f"{scene.source}: DSMC result for {m.label()} is neither shipped nor in the "
-                                     f"cache; run imm-ns plot {scene.name} (or --no-sim)")
-    H = dict(zip(unique, outs))
-    Z, S = outs[len(unique): len(unique) + len(slopes)], outs[len(unique) + len(slopes):]
-    rows = []
-    for j, k, ks in zip(flat, which, which_s):
-        rows.append((j, H[j[-1].key()].entry, Z[k].entry, None if ks is None else S[ks].entry))
+    rows = [(j, *r) for j, r in zip(flat, stored_inputs([j[-1] for j in flat],
+                                                        lambda ms: run(ms, "cache", cache, False, None, None, None, scene)))]
     out, i = [], 0
     for js in jobs:
         out.append(rows[i: i + len(js)])
@@ -237,15 +225,14 @@ def _measured_inputs(scene, rows, got, described):
     :func:`~imm_ns.dsmc.measurements.heat_inputs.measured_values`); the stored values move to
     ``<q>_dsmc_ihs_sonine_inputs_d<d>``."""
     from imm_ns.dsmc.measurements.heat_inputs import measured_values
-    from imm_ns.dsmc.params import theory
-    from imm_ns.models.imm import thermal_conductivity_elastic
+    from imm_ns.figures.simulated import reference
     done = {}
     for (stem, a, m, _, key, meas), entry, slope, steady in rows:
         p = meas.params
         if id(entry) not in done:                        # kappa* and mu* of one heat result: once
             done[id(entry)] = measured_values(entry, p, slope, steady)
         v, e = done[id(entry)][key]
-        ref = float(thermal_conductivity_elastic(p.d, theory(p)[0])) if m.quantity == "kappa_ratio" else 1.0
+        ref = reference(m.quantity, p)
         row = int(np.argmin(np.abs(scene.alpha - a)))
         kept = stem.replace("_dsmc_ihs_", "_dsmc_ihs_sonine_inputs_")
         for suffix in ("", "_err"):

@@ -88,16 +88,16 @@ def table(cache=None, workers=None, replicas=REPLICAS, run=False, points=None, r
 def write_inputs(cache=None, path=None):
     """Write the measured-input values of fig9's IHS heat points (the shipped file
     :data:`imm_ns.dsmc.measurements.heat_inputs.DERIVED`, or ``path``) from the stored results."""
-    from imm_ns.dsmc.measurements.heat_inputs import DERIVED, slope_measurements, write_derived
+    from imm_ns.dsmc.measurements.heat_inputs import DERIVED, stored_inputs, write_derived
     from imm_ns.dsmc.sweep import run_points
+
+    def load(ms):
+        outs = run_points(ms, cache, only_cached=True)
+        if any(o is None for o in outs):
+            raise SystemExit("lambda_dsmc: a heat or slope result is not stored; run with --run first")
+        return outs
     heats = [m for _, m in heat_points()]
-    slopes, steadies, which, which_s = slope_measurements(heats)
-    outs = run_points(heats + slopes + steadies, cache, only_cached=True)
-    if any(o is None for o in outs):
-        raise SystemExit("lambda_dsmc: a heat or slope result is not stored; run with --run first")
-    H, Z, S = outs[: len(heats)], outs[len(heats): len(heats) + len(slopes)], outs[len(heats) + len(slopes):]
-    rows = [(h.entry, m.params, Z[k].entry, None if ks is None else S[ks].entry)
-            for m, h, k, ks in zip(heats, H, which, which_s)]
+    rows = [(h, m.params, z, y) for m, (h, z, y) in zip(heats, stored_inputs(heats, load))]
     return write_derived(rows, DERIVED if path is None else path)
 
 

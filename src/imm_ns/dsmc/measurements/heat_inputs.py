@@ -66,11 +66,10 @@ def rerun_estimator(entry, p, inputs=None):
     return k, m
 
 
-def input_shifts(entry, p, slope, steady=None):
-    """(d kappa*, d mu*) of the stored heat result ``entry`` at ``p`` if its estimator used the measured
-    s = ``slope`` and (drag) S_Y = ``steady`` instead of the first Sonine ones: lam and c_B moved by the
-    differences. ``steady`` None: c_B's theta part kept at its Sonine value (S_Y moved with s; at the threshold
-    b = 0 and c_B = nu zeta* (1 - s) either way)."""
+def _moved(entry, p, slope, steady=None):
+    """(kappa*, mu*) of the estimator on ``entry``'s mean relaxation functions with lam and c_B moved by the
+    differences of the measured s = ``slope`` and (drag) S_Y = ``steady`` from their first Sonine values
+    (``steady`` None: S_Y moved with s, i.e. c_B's theta part kept)."""
     from imm_ns.dsmc.measurements.heat import DELTA, DELTA_S
     from imm_ns.dsmc.measurements.heat_theory import _coefficients, rates, shape_weights, theta_q
     from imm_ns.dsmc.measurements.zeta_slope import slope_theory, steady_slope_theory
@@ -81,38 +80,55 @@ def input_shifts(entry, p, slope, steady=None):
     b = shape_weights(p, DELTA, DELTA_S)[0]
     d_lam = -(1 + theta_q(p)) * nu * zeta * ds
     d_cb = -nu * zeta * ((1 - b) * ds + b * dsy)
-    k0, m0 = rerun_estimator(entry, p)
-    k1, m1 = rerun_estimator(entry, p, (nu, lam + d_lam, cb + d_cb))
-    return k1 - k0, m1 - m0
+    return rerun_estimator(entry, p, (nu, lam + d_lam, cb + d_cb))
+
+
+def input_shifts(entry, p, slope, steady=None):
+    """(d kappa*, d mu*) of the stored heat result ``entry`` at ``p`` if its estimator used the measured
+    s = ``slope`` and (drag) S_Y = ``steady`` instead of the first Sonine ones: lam and c_B moved by the
+    differences. ``steady`` None: c_B's theta part kept at its Sonine value (S_Y moved with s; at the threshold
+    b = 0 and c_B = nu zeta* (1 - s) either way)."""
+    return tuple(np.subtract(_moved(entry, p, slope, steady), rerun_estimator(entry, p)))
 
 
 def measured_input_values(entry, p, slope, steady=None):
     """{"kappa": (value, error), "mu": (value, error)}: the stored values of the heat result ``entry`` moved by
     :func:`input_shifts` with the measured slopes ``slope`` (and ``steady``), each a (value, error) pair; the
-    slopes' errors (their shifts at value +- error, half the difference) added in quadrature to the stored
+    slopes' errors (the estimator at value +- error, half the difference) added in quadrature to the stored
     errors."""
     s, se = slope
     sy, sye = steady if steady is not None else (None, None)
     dk, dm = input_shifts(entry, p, s, sy)
-    spread = [np.subtract(input_shifts(entry, p, s + se, sy), input_shifts(entry, p, s - se, sy)) / 2]
+    spread = [np.subtract(_moved(entry, p, s + se, sy), _moved(entry, p, s - se, sy)) / 2]
     if steady is not None:
-        spread.append(np.subtract(input_shifts(entry, p, s, sy + sye), input_shifts(entry, p, s, sy - sye)) / 2)
+        spread.append(np.subtract(_moved(entry, p, s, sy + sye), _moved(entry, p, s, sy - sye)) / 2)
     var = np.sum(np.square(spread), axis=0)
     v = entry["values"]
     return {q: (v[q]["value"] + d, math.sqrt(v[q]["error"] ** 2 + float(e2)))
             for q, d, e2 in (("kappa", dk, var[0]), ("mu", dm, var[1]))}
 
 
+def stored_inputs(heats, load, replicas=SLOPE_REPLICAS):
+    """[(heat entry, slope entry, steady-slope entry or None)] for each heat measurement of ``heats``: its
+    stored result and those of its slope measurements (:func:`slope_measurements`), loaded by ``load``
+    (measurements -> outcomes, each measurement once; it says what a missing result is)."""
+    slopes, steadies, which, which_s = slope_measurements(heats, replicas)
+    unique = {m.key(): m for m in heats}                 # kappa* and mu* of a point: one heat result
+    outs = load(list(unique.values()) + slopes + steadies)
+    n, k = len(unique), len(slopes)
+    heat = dict(zip(unique, outs[:n]))
+    return [(heat[m.key()].entry, outs[n + i].entry, None if j is None else outs[n + k + j].entry)
+            for m, i, j in zip(heats, which, which_s)]
+
+
 def theta_part(p):
     """c_B's second Sonine part, -nu zeta*'(a2) theta/(1+q) d a2/d theta (IHS; 0 at the threshold, theta = 0)."""
-    from imm_ns.dsmc.measurements.heat_theory import _coefficients, at_threshold, rates, theta_q
-    from imm_ns.models import ihs
+    from imm_ns.dsmc.measurements.heat_theory import _coefficients, at_threshold, rates, theta_q, zeta_a2_slope
     if p.model != "ihs" or at_threshold(p):
         return 0.0
     nu = rates(p)[0]
     c = _coefficients(p)
-    a2, h = float(c["a2"][0]), 1e-6
-    dz = float((ihs.cooling_rate(p.alpha, p.d, a2 + h) - ihs.cooling_rate(p.alpha, p.d, a2 - h)) / (2 * h))
+    dz = zeta_a2_slope(p, float(c["a2"][0]))
     return -nu * dz * float(c["theta"][0]) / (1 + theta_q(p)) * float(c["a2_theta"][0])
 
 

@@ -49,14 +49,18 @@ def rates(p):
     q = p.q if p.model == "imm" else 0.5
     lam, cb = nu * (xi + q * zeta), nu * zeta
     if p.model == "ihs":
-        from imm_ns.models import ihs
-        a2 = float(c["a2"][0])
-        h = 1e-6
-        dz = float((ihs.cooling_rate(p.alpha, p.d, a2 + h) - ihs.cooling_rate(p.alpha, p.d, a2 - h)) / (2 * h))
+        dz = zeta_a2_slope(p, float(c["a2"][0]))
         delta, a2t, theta = float(c["Delta"][0]), float(c["a2_theta"][0]), float(c["theta"][0])
         lam += -nu * (1 + q) * xi * dz * delta
         cb += nu * dz * (-xi * delta - theta / (1 + q) * a2t)
     return nu, lam, cb
+
+
+def zeta_a2_slope(p, a2):
+    """zeta*'(a2) of IHS, Eq. (b6), by a central difference (step 1e-6): the Sonine part of lam and c_B."""
+    from imm_ns.models import ihs
+    h = 1e-6
+    return float((ihs.cooling_rate(p.alpha, p.d, a2 + h) - ihs.cooling_rate(p.alpha, p.d, a2 - h)) / (2 * h))
 
 
 def theta_q(p):
