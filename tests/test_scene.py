@@ -191,3 +191,27 @@ def test_a_bad_config_gets_its_error_alone():
                             str(Path(tmp) / "out"), "--no-sim"], capture_output=True, text=True)
     err = r.stderr.splitlines()
     assert r.returncode == 2 and len(err) == 1 and err[0].startswith("imm-ns: error: ") and "alpha grid" in err[0], r.stderr
+
+
+def test_fast_yaml_loader_reads_what_safe_load_reads():
+    """read_config parses with libyaml's CSafeLoader where PyYAML has it: every shipped config gives the
+    document yaml.safe_load gives, and a text libyaml refuses gets the pure-Python parser's message."""
+    from imm_ns.figures.config import FAST_LOADER, builtin_names, read_config
+    if yaml.__with_libyaml__:
+        assert FAST_LOADER is yaml.CSafeLoader
+    for name in builtin_names():
+        path = find_config(name)
+        assert read_config(path) == yaml.safe_load(path.read_text(encoding="utf-8")), name
+
+
+def test_yaml_error_words_are_the_pure_python_parsers(tmp_path):
+    from imm_ns.figures.config import read_config
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("figure: fig3\nparams: {q: 1\n", encoding="utf-8")
+    try:
+        yaml.safe_load(bad.read_text())
+    except yaml.YAMLError as exc:
+        expected = " ".join(str(exc.problem).split())
+    with pytest.raises(InputError) as err:
+        read_config(bad)
+    assert expected in str(err.value)

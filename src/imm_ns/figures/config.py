@@ -215,7 +215,7 @@ def _read_text(path):
                          "(Latin-1 or another encoding?); allowed: UTF-8 text (save the file as UTF-8)") from None
 
 
-def _check_events(text, path):
+def _check_events(text, path, loader_class):
     """One pass over the YAML events, before anything is built: nesting depth, size with every alias
     expanded, aliases to a node that contains them, and repeated mapping keys (PyYAML keeps the last
     silently). Linear in the text; stops at the first problem, so a hostile file costs little."""
@@ -238,7 +238,7 @@ def _check_events(text, path):
                 top[1].add(key.value)
             top[2] = not top[2]
 
-    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+    for event in yaml.parse(text, Loader=loader_class):
         if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
             if len(stack) >= MAX_DEPTH:
                 raise InputError(f"{path}: YAML nested deeper than {MAX_DEPTH} levels (line {event.start_mark.line + 1}); "
@@ -266,13 +266,38 @@ def _check_events(text, path):
                              f"{event.start_mark.line + 1}; aliases count again at each use); allowed: at most {MAX_NODES}")
 
 
+# libyaml's scanner and parser where PyYAML has them (every wheel does), with the same safe constructor as
+# yaml.safe_load: plot all's nine configs spent ~0.15 s in the pure-Python parser. A document libyaml
+# refuses is parsed again by the pure-Python one, whose messages (and nesting check: libyaml stops at its
+# own depth of 1000 while scanning ahead, before our limit is seen) are the ones the errors quote.
+FAST_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def _safe_load(text, loader_class):
+    """The body of ``yaml.safe_load(text)`` with ``loader_class`` (SafeLoader or its libyaml twin CSafeLoader)."""
+    loader = loader_class(text)
+    try:
+        return loader.get_single_data()
+    finally:
+        loader.dispose()
+
+
+def _load(text, path, loader_class):
+    _check_events(text, path, loader_class)                # events only, nothing constructed
+    return _safe_load(text, loader_class)
+
+
 def read_config(path):
-    """The YAML document of the config file ``path`` (bounded read, event check, ``yaml.safe_load``)."""
+    """The YAML document of the config file ``path`` (bounded read, event check, safe loading)."""
     path = Path(path)
     text = _read_text(path)
     try:
-        _check_events(text, path)                          # events only, nothing constructed
-        return yaml.safe_load(text)
+        try:
+            return _load(text, path, FAST_LOADER)
+        except yaml.YAMLError:
+            if FAST_LOADER is yaml.SafeLoader:
+                raise
+            return _load(text, path, yaml.SafeLoader)      # the error, in the pure-Python parser's words
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
