@@ -719,3 +719,64 @@ def test_small_positive_q_tends_to_q0():
         got = unsteady.normal_solution(np.array([1e-300, 1e-5, 0.5, 2.0]) * xs, 3, q, 0.5, 0.01)
         for k in NAMES:
             assert rel_err(got[k], want[k], 1e-300) < 1e-12, (q, k, got[k], want[k])
+
+
+# --- the moment equations' integrator: solve_ivp's DOP853 step for step, without scipy.integrate -------------
+
+def test_dop853_tableau_is_scipys():
+    from scipy.integrate._ivp import dop853_coefficients as theirs
+
+    from imm_ns.unsteady import _dop853_tableau as ours
+    for name in ("N_STAGES", "N_STAGES_EXTENDED", "INTERPOLATOR_POWER", "A", "B", "C", "E3", "E5", "D"):
+        assert np.array_equal(getattr(ours, name), getattr(theirs, name)), name
+
+
+@pytest.mark.parametrize("ratio", [1.5, 3.0, 30.0])
+def test_dop853_is_solve_ivp_step_for_step(ratio):
+    """Fig. 7's system (8 starts, d = 3, q = 1/2, alpha = 1/2) at three baths: the same numbers as
+    solve_ivp(method="DOP853") at every one of the 3001 output times, and the same evaluation count."""
+    from imm_ns.unsteady import dop853
+    d, q, alpha = 3, 0.5, 0.5
+    z, n40, l1 = (float(f(alpha, d)) for f in (imm.cooling_rate, imm.nu_4_0, imm.lambda_1))
+    xs = ratio * z
+    g, k = (xs - z) / 2, 8
+    T0 = np.array([0.01, 0.05, 100, 1000.0] * 2)
+    count = {"ours": 0, "scipy": 0}
+
+    def rhs(who):
+        def f(t, y):
+            count[who] += 1
+            T, M4 = y[:k], y[k:]
+            nu = T**q
+            return np.concatenate([-2 * g * T + xs - z * T * nu,
+                                   -n40 * nu * M4 + l1 * nu * d**2 * T**2 - 4 * g * M4 + 2 * d * (d + 2) * xs * T])
+        return f
+    t = np.concatenate([[0], np.geomspace(1e-4, 400, 3000)])
+    y0 = np.concatenate([T0, d * (d + 2) * T0**2 * (1 + np.repeat([-0.1, 0.3], 4))])
+    ref = solve_ivp(rhs("scipy"), (0, 400), y0, method="DOP853", rtol=1e-12, atol=1e-14, t_eval=t)
+    ours = dop853.solve(rhs("ours"), (0, 400), y0, t, rtol=1e-12, atol=1e-14)
+    assert ref.status == 0 and ours.shape == ref.y.shape
+    np.testing.assert_allclose(ours, ref.y, rtol=1e-13, atol=0)
+    assert count["ours"] == count["scipy"] == ref.nfev
+
+
+def test_dop853_against_closed_forms():
+    """Independent of scipy: the harmonic oscillator (sin, cos) and the logistic equation, with output
+    times off the steps (the interpolant) and at t_end, to 1e-10 at rtol 1e-12."""
+    from imm_ns.unsteady import dop853
+    t = np.linspace(0, 20, 57)
+    y = dop853.solve(lambda s, u: np.array([u[1], -u[0]]), (0, 20), [0.0, 1.0], t, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(y[0], np.sin(t), atol=1e-10)
+    np.testing.assert_allclose(y[1], np.cos(t), atol=1e-10)
+    y = dop853.solve(lambda s, u: u * (1 - u), (0, 30), [1e-3], t, rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(y[0], 1 / (1 + 999 * np.exp(-t)), rtol=1e-10)
+
+
+def test_dop853_refuses_what_solve_ivp_fails():
+    """A blow-up (y' = y^2 from 1: y = 1/(1-t)) drives the step below ten spacings of t: an error, not a
+    silent array; times outside the span are an error too."""
+    from imm_ns.unsteady import dop853
+    with pytest.raises(RuntimeError, match="step size"):
+        dop853.solve(lambda s, u: u**2, (0, 2), [1.0], [0, 1.5], rtol=1e-10, atol=1e-12)
+    with pytest.raises(ValueError):
+        dop853.solve(lambda s, u: -u, (0, 1), [1.0], [0, 2])

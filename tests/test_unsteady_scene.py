@@ -163,21 +163,23 @@ def test_moment_trajectories_are_bounded_before_anything_runs(tmp_path):
                                         (2.0, 0.5, 1000), (0.0, 1.0, 1e-3), (0.25, 0.01, 100),
                                         pytest.param(1.0, 50, 3.0, marks=pytest.mark.slow)])   # 25 s: --slow
 def test_evaluations_estimate_bounds_the_integrator(q, theta, T0):
-    """The a priori cost of the refusal above is not below the integrator's own count (scipy's nfev)."""
+    """The a priori cost of the refusal above is not below the integrator's own count of right-hand-side
+    evaluations (solve_ivp's nfev: the same steps, tests/test_unsteady.py)."""
     from unittest import mock
 
-    from scipy.integrate import solve_ivp
-
-    from imm_ns.unsteady import moments
+    from imm_ns.unsteady import dop853, moments
     xs = unsteady.steady_point(3, q, 0.5, theta)
-    seen = {}
+    seen = {"nfev": 0}
+    solve = dop853.solve
 
-    def spy(*a, **k):
-        sol = solve_ivp(*a, **k)
-        seen["nfev"] = sol.nfev
-        return sol
-    with mock.patch("scipy.integrate.solve_ivp", spy):
+    def spy(fun, *a, **k):
+        def counted(t, y):
+            seen["nfev"] += 1
+            return fun(t, y)
+        return solve(counted, *a, **k)
+    with mock.patch.object(dop853, "solve", spy):
         moments.moment_trajectory(3, q, 0.5, xs, T0, 0.3, t_end=60.0, num=240)
+    assert seen["nfev"] > 100
     assert seen["nfev"] <= moments.evaluations_estimate(3, q, 0.5, xs, T0, 60.0), seen
 
 

@@ -1,6 +1,7 @@
 """``imm-ns plot`` and ``imm-ns list``: figure configs -> CSV -> PNG."""
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 from pathlib import Path
@@ -32,6 +33,13 @@ def _scenes(names, config):
         raise InputError("plot: name a figure (e.g. fig3), 'all', or --config FILE")
     return scenes
 
+
+
+# matplotlib builds a figure out of ~10^5 small objects: at Python's default thresholds (700, 10, 10) the
+# cyclic collector took ~9 % of the drawing (the nine figures drawn alternately at both settings in one
+# process: 0.91x the CPU time); with collections ~30x rarer a figure's cycles are still collected, a
+# few figures later
+DRAWING_GC_THRESHOLDS = (20000, 20, 20)
 
 
 def _product(job):
@@ -91,11 +99,21 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
         from concurrent.futures import ProcessPoolExecutor
         from imm_ns.figures.kinds import cost
         order = sorted(range(len(jobs)), key=lambda i: -cost(jobs[i][0]))      # the costliest first
-        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork")) as ex:
-            done = dict(zip(order, ex.map(_product, [jobs[i] for i in order])))
+        gc.freeze()                   # what the parent has built (modules, scenes) is never scanned in the workers
+        try:
+            with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"), initializer=gc.set_threshold,
+                                     initargs=DRAWING_GC_THRESHOLDS) as ex:
+                done = dict(zip(order, ex.map(_product, [jobs[i] for i in order])))
+        finally:
+            gc.unfreeze()
         products = [done[i] for i in range(len(jobs))]
     else:
-        products = [_product(job) for job in jobs]
+        before = gc.get_threshold()
+        gc.set_threshold(*DRAWING_GC_THRESHOLDS)
+        try:
+            products = [_product(job) for job in jobs]
+        finally:
+            gc.set_threshold(*before)
     files = [(out / f"{scene.output}.{ext}", data) for scene, text, png in products
              for ext, data in (("csv", text), ("png", png)) if data is not None]
     write_all(files)              # all written, or (disk full, permissions) none

@@ -99,7 +99,7 @@ def renderer(scene):
 
 def cost(scene):
     """A rough relative cost of computing and drawing ``scene``: its axes (matplotlib's layout and drawing of
-    ticks and labels are most of ``plot``'s time), and for an unsteady figure its trajectories (solve_ivp).
+    ticks and labels are most of ``plot``'s time), and for an unsteady figure its trajectories (DOP853).
     ``plot`` hands the costliest figures to its workers first, so that they finish together (fig9 last made
     two workers wait for one)."""
     kind = kind_of(scene)

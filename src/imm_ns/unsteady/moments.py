@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from imm_ns.models import imm
+from imm_ns.unsteady import dop853
 
 
 def moment_trajectory(d, q, alpha, xi_s, T0, a20, t_end=400.0, num=3000):
@@ -43,10 +44,11 @@ def moment_trajectory(d, q, alpha, xi_s, T0, a20, t_end=400.0, num=3000):
 
 def moment_trajectories(d, q, alpha, xi_s, starts, t_end=400.0, num=3000):
     """[(t, xi*(t), a2(t)) for (T0, a20) in ``starts``]: :func:`moment_trajectory` of several starts as one
-    system of 2 K equations (one solve_ivp call: the same time grid, the step size of the most demanding
+    system of 2 K equations (one DOP853 integration: the same time grid, the step size of the most demanding
     start; DOP853's error norm is then the RMS over the K starts, so each start's local error is held to
-    within sqrt(2 K) of rtol 1e-12). K starts cost about what the slowest one costs alone."""
-    from scipy.integrate import solve_ivp
+    within sqrt(2 K) of rtol 1e-12). K starts cost about what the slowest one costs alone. The integrator is
+    :func:`imm_ns.unsteady.dop853.solve`, solve_ivp's DOP853 step for step (the same numbers, tested)
+    without the ~0.45 s import of scipy.integrate."""
     z, n40, l1 = (float(f(alpha, d)) for f in (imm.cooling_rate, imm.nu_4_0, imm.lambda_1))
     g = (xi_s - z) / 2
     T0 = np.array([float(s[0]) for s in starts])
@@ -59,12 +61,12 @@ def moment_trajectories(d, q, alpha, xi_s, starts, t_end=400.0, num=3000):
         return np.concatenate([-2 * g * T + xi_s - z * T * nu,
                                -n40 * nu * M4 + l1 * nu * d**2 * T**2 - 4 * g * M4 + 2 * d * (d + 2) * xi_s * T])
     t = np.concatenate([[0], np.geomspace(1e-4, t_end, num)])
-    sol = solve_ivp(rhs, (0, t_end), np.concatenate([T0, d * (d + 2) * T0**2 * (1 + a20)]), method="DOP853",
-                    rtol=1e-12, atol=1e-14, t_eval=t)
+    y = dop853.solve(rhs, (0, t_end), np.concatenate([T0, d * (d + 2) * T0**2 * (1 + a20)]), t,
+                     rtol=1e-12, atol=1e-14)
     out = []
     for i in range(k):
-        T, M4 = sol.y[i], sol.y[k + i]
-        out.append((sol.t, xi_s * T ** -(1 + q), M4 / (d * (d + 2) * T**2) - 1))
+        T, M4 = y[i], y[k + i]
+        out.append((t, xi_s * T ** -(1 + q), M4 / (d * (d + 2) * T**2) - 1))
     return out
 
 
