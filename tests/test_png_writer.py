@@ -1,6 +1,7 @@
 """draw._write_png draws a figure once (layout and drawing in one pass) where savefig draws twice, and lets the
-layout skip the ticks of each spine (they point in): the PNG must be savefig's of the untouched figure, pixel for
-pixel, at the same size and dpi, for every shipped figure (the alpha, unsteady and sonine kinds)."""
+layout skip the ticks of each spine (they point in), and draws minor ticks as marks (figures.minor_ticks) instead of
+matplotlib's Tick objects: the PNG must be savefig's of the untouched figure, pixel for pixel, at the same size and
+dpi, for every shipped figure (the alpha, unsteady and sonine kinds)."""
 import io
 
 import numpy as np
@@ -32,3 +33,63 @@ def test_one_pass_png_is_savefigs(name):
     pa, pb = np.asarray(a), np.asarray(b)
     assert pa.shape == pb.shape
     assert np.array_equal(pa, pb), f"{np.sum(np.any(pa != pb, axis=-1))} pixels differ"
+
+
+def _synthetic(case):
+    """A small figure of the package's style with minor ticks in one of several arrangements."""
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(4, 3), layout="constrained")
+    axes = fig.subplots(2, 1, sharex=(case == "sharex"), squeeze=False)[:, 0]
+    for k, ax in enumerate(axes):
+        x = np.linspace(0.013, 0.97, 50)
+        ax.plot(x, (k + 1) * x**2 + 0.1, color="C0")
+        if case == "ylog":
+            ax.set_yscale("log")
+        if case == "xlog":
+            ax.set_xscale("log")
+        ax.minorticks_on()
+        if case == "styled":        # long major ticks from the corners cross the red minor ones: the order shows
+            ax.tick_params(which="minor", length=6, width=1.5, color="red")
+            ax.tick_params(which="major", length=30)
+            ax.set_xlim(0, 1)
+            ax.set_ylim(0, 2.5)
+        if case == "grid":
+            ax.grid(which="minor", color="0.8")
+    return fig
+
+
+@pytest.mark.parametrize("case,replaced", [("plain", 4), ("sharex", 4), ("ylog", 2), ("xlog", 2), ("styled", 4),
+                                           ("grid", 0)])
+def test_minor_tick_marks_are_the_ticks_pixels(case, replaced):
+    """Minor ticks drawn as marks (figures.minor_ticks) give matplotlib's own ticks' pixels: shared axes,
+    only one axis of an axes linear (the other's minor Ticks stay, and the drawing order x, x minor, y,
+    y minor holds), ticks styled by tick_params (red, longer: the blending order shows); a minor grid
+    keeps matplotlib's Ticks."""
+    from imm_ns.figures.minor_ticks import mark_minor_ticks
+    ref, out = io.BytesIO(), io.BytesIO()
+    with rc_context(RC):
+        _synthetic(case).savefig(ref, format="png")
+        fig = _synthetic(case)
+        assert mark_minor_ticks(fig) == replaced
+        for ax in fig.axes:
+            for spine in ax.spines.values():
+                spine.register_axis(None)
+        fig.canvas.draw()
+        fig.savefig(out, format="png")
+    pa, pb = np.asarray(Image.open(ref)), np.asarray(Image.open(out))
+    assert pa.shape == pb.shape
+    assert np.array_equal(pa, pb), f"{np.sum(np.any(pa != pb, axis=-1))} pixels differ"
+
+
+@pytest.mark.parametrize("name", ["fig3", "fig9"])
+def test_minor_ticks_are_marks_in_shipped_figures(name):
+    """The shipped alpha and sonine figures do get their minor ticks as marks (the pixel test above is then
+    a test of them): every linear axis, and no axis builds more than the one template minor Tick."""
+    from imm_ns.figures.minor_ticks import MinorTickMarks
+    fig = _figure(name)
+    with rc_context(RC):
+        draw._write_png(fig, io.BytesIO())
+    marks = [a for ax in fig.axes for a in ax.get_children() if isinstance(a, MinorTickMarks)]
+    assert len(marks) == 2 * len(fig.axes)
+    assert all(len(m.locations()) >= 5 for m in marks)
+    assert max(len(axis.minorTicks) for ax in fig.axes for axis in (ax.xaxis, ax.yaxis)) <= 1

@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 
 from imm_ns.errors import InputError
 from imm_ns.figures.style import RC
+from imm_ns.figures.minor_ticks import mark_minor_ticks
 
 
 DEFAULT_STYLES = {"imm": {"color": "k", "linestyle": "-"}, "ihs": {"color": "k", "linestyle": "--"}}
@@ -203,6 +204,7 @@ def _write_png(fig, buf):
         for ax in fig.axes:
             for spine in ax.spines.values():
                 spine.register_axis(None)
+    mark_minor_ticks(fig)        # minor ticks as marks, not one Tick each (a fifth of the drawing; the same pixels)
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
     # every Agg renderer brings its own MathTextParser, whose parse cache is then per figure: one parser for
     # the whole process lets the figures share the parses of their common labels (a pyparsing parse costs

@@ -1,0 +1,99 @@
+"""Minor tick marks drawn as one marker line per side instead of one matplotlib ``Tick`` per position.
+
+matplotlib makes every minor tick a ``Tick`` of five artists (two tick lines, a grid line, two labels),
+built once per position (~0.6 ms each) and updated in each of the constrained layout's two passes and
+again in the draw: about a fifth of ``imm-ns plot all``'s drawing goes to the ~25 minor ticks of each
+linear axis. Where a minor tick is only a mark (linear scale, no labels, no grid line: what
+``Axes.minorticks_on`` gives with this package's style), :func:`mark_minor_ticks` hands the axis's minor
+locator to a :class:`MinorTickMarks` artist that draws the same marks with the axis's own minor ``Tick``
+lines, each given every position at once (``draw_markers`` stamps the same snapped marker at each point),
+and gives the axis a ``NullLocator``, so that it builds and updates no minor ``Tick`` at all.
+
+The positions are those ``Axis._update_ticks`` draws: the locator's, less those within 1e-5 of the view
+span of a major location (``Axis.get_minorticklocs``), within the view interval to 1e-10 of its span
+(``transforms._interval_contains_close``). The same pixels: ``tests/test_png_writer.py`` draws every shipped
+figure both ways and compares them pixel for pixel.
+"""
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.artist import Artist
+from matplotlib.ticker import NullFormatter, NullLocator
+
+
+def _in_view(axis, locs):
+    tr = axis.get_transform()
+    lo, hi = sorted(axis.get_view_interval())
+    a, b = tr.transform([lo, hi])
+    if a > b:
+        a, b = b, a
+    tol = (b - a) * 1e-10
+    t = tr.transform(locs)
+    return locs[(t >= a - tol) & (t <= b + tol)]
+
+
+class MinorTickMarks(Artist):
+    """The minor tick marks of one axis (an x or y ``Axis``), from its former minor ``locator``."""
+
+    def __init__(self, axis, locator):
+        super().__init__()
+        self.axis, self.locator = axis, locator
+        self.set_in_layout(False)                  # as the axis's minor ticks: marks inside the axes, no labels
+
+    def locations(self):
+        """The minor locations the axis would draw (data coordinates)."""
+        axis = self.axis
+        locs = np.asarray(self.locator(), dtype=float)
+        if axis.remove_overlapping_locs and locs.size:
+            tr = axis.get_transform()
+            major = tr.transform(np.asarray(axis.get_majorticklocs(), dtype=float))
+            lo, hi = sorted(tr.transform(axis.get_view_interval()))
+            near = np.isclose(tr.transform(locs)[:, None], major[None, :], atol=(hi - lo) * 1e-5, rtol=0)
+            locs = locs[~near.any(axis=1)]
+        return _in_view(axis, locs)
+
+    def draw(self, renderer):
+        if not self.get_visible():
+            return
+        locs = self.locations()
+        if locs.size:
+            tick = self.axis.get_minor_ticks(1)[0]  # the axis's own minor Tick: its style, tick_params included
+            if tick.get_visible():
+                x_axis = self.axis.axis_name == "x"
+                for line in (tick.tick1line, tick.tick2line):
+                    x, y = line.get_xdata(), line.get_ydata()
+                    across = np.full(locs.size, float((y if x_axis else x)[0]))
+                    line.set_data((locs, across) if x_axis else (across, locs))
+                    line.draw(renderer)
+                    line.set_data(x, y)
+        self.stale = False
+
+
+_EPS = 1e-9
+
+
+def mark_minor_ticks(fig):
+    """Replace the minor ``Tick`` objects of every eligible axis of ``fig``'s axes by a :class:`MinorTickMarks`.
+
+    Eligible: a linear axis with a minor locator, a ``NullFormatter`` (no labels) and no minor grid line.
+    Axes sharing an axis share its locator: every eligible axis is found before any locator is replaced.
+    """
+    found = []
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            locator = axis.get_minor_locator()
+            if (axis.get_scale() == "linear" and not isinstance(locator, NullLocator)
+                    and isinstance(axis.get_minor_formatter(), NullFormatter)
+                    and not axis.get_minor_ticks(1)[0].gridline.get_visible()):
+                found.append((ax, axis, locator))
+    for ax, axis, locator in found:
+        # drawn right after its axis, as the axis draws its minor ticks after its major ones, and before the
+        # next axis: overlapping antialiased edges blend (8-bit, rounded) in drawing order
+        if ax.yaxis.get_zorder() == ax.xaxis.get_zorder():          # x first (as before), its marks, then y
+            ax.yaxis.set_zorder(ax.xaxis.get_zorder() + 2 * _EPS)
+        marks = MinorTickMarks(axis, locator)
+        marks.set_zorder(axis.get_zorder() + _EPS)
+        ax.add_artist(marks)
+    for _, axis, _ in found:
+        axis.set_minor_locator(NullLocator())
+    return len(found)
