@@ -30,6 +30,7 @@ def test_one_pass_png_is_savefigs(name):
     a, b = Image.open(ref), Image.open(out)
     assert a.size == b.size
     assert np.allclose(a.info["dpi"], RC["savefig.dpi"]) and np.allclose(b.info["dpi"], RC["savefig.dpi"])
+    assert b.info["Software"] == a.info["Software"]
     pa, pb = np.asarray(a), np.asarray(b)
     assert pa.shape == pb.shape
     assert np.array_equal(pa, pb), f"{np.sum(np.any(pa != pb, axis=-1))} pixels differ"
@@ -93,3 +94,16 @@ def test_minor_ticks_are_marks_in_shipped_figures(name):
     assert len(marks) == 2 * len(fig.axes)
     assert all(len(m.locations()) >= 5 for m in marks)
     assert max(len(axis.minorTicks) for ax in fig.axes for axis in (ax.xaxis, ax.yaxis)) <= 1
+
+
+def test_png_encoder_round_trip():
+    """draw.png_encode against PIL's decoder: random pixels (every byte value, odd sizes), a one-pixel
+    image, the dpi; a non-RGBA array is an error."""
+    rng = np.random.default_rng(7)
+    for shape in [(37, 53, 4), (1, 1, 4), (300, 7, 4)]:
+        img = rng.integers(0, 256, size=shape, dtype=np.uint8)
+        out = Image.open(io.BytesIO(draw.png_encode(img, 150)))
+        assert out.mode == "RGBA" and np.allclose(out.info["dpi"], 150, rtol=1e-4)
+        assert np.array_equal(np.asarray(out), img)
+    with pytest.raises(ValueError, match="RGBA"):
+        draw.png_encode(np.zeros((4, 4, 3), np.uint8), 100)

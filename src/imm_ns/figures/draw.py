@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import io
 import math
+import struct
 import warnings
+import zlib
 
 import numpy as np
 from matplotlib import rc_context
@@ -187,7 +189,36 @@ def _mathtext_parser():
     return _PARSER[0]
 
 
-PNG_COMPRESS_LEVEL = 3     # zlib level: the same pixels as the default 6 in about half the encoding time, files ~5 % larger
+PNG_COMPRESS_LEVEL = 3     # zlib level 3: about half level 6's time; with filter 0 the nine PNGs are 5 % smaller than PIL's at 3
+
+
+def _png_chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def png_encode(rgba, dpi):
+    """PNG bytes of the 8-bit RGBA image ``rgba`` (rows top first) at ``dpi``: the chunks matplotlib's savefig
+    writes (IHDR, tEXt Software, pHYs, IDAT, IEND), every row with PNG filter 0 (none), zlib level
+    :data:`PNG_COMPRESS_LEVEL`.
+
+    PIL's encoder chooses a filter for each row by trying all five, which took ~10 % of ``plot all``'s
+    drawing; on these mostly white figures filter 0 compresses as well (within ~3 %) in half the time.
+    tests/test_png_writer.py decodes the result with PIL and compares pixels, dpi and the Software text."""
+    import matplotlib
+    rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
+    h, w, channels = rgba.shape
+    if channels != 4:
+        raise ValueError(f"png_encode: an RGBA image is required, got {channels} channels")
+    rows = np.zeros((h, 4 * w + 1), dtype=np.uint8)       # a leading 0 (filter none) on every row
+    rows[:, 1:] = rgba.reshape(h, 4 * w)
+    per_metre = int(dpi / 0.0254 + 0.5)
+    software = f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/".encode("latin-1")
+    return b"".join([b"\x89PNG\r\n\x1a\n",
+                     _png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0)),
+                     _png_chunk(b"tEXt", b"Software\x00" + software),
+                     _png_chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1)),
+                     _png_chunk(b"IDAT", zlib.compress(rows.tobytes(), PNG_COMPRESS_LEVEL)),
+                     _png_chunk(b"IEND", b"")])
 
 
 def _write_png(fig, buf):
@@ -195,7 +226,6 @@ def _write_png(fig, buf):
     instead of two: savefig runs the constrained layout in a drawing pass of its own (rendering disabled, every
     tick and label still laid out) and then draws again; the Agg canvas's draw runs the layout and draws once.
     About a quarter of the drawing time of ``plot all``; tests/test_png_writer.py checks the pixels against savefig's."""
-    from matplotlib.image import imsave
     fig.set_dpi(RC["savefig.dpi"])
     if RC["xtick.direction"] == RC["ytick.direction"] == "in":
         # a spine's extent takes in its axis's ticks only where they point out of the axes; with the style's
@@ -211,8 +241,7 @@ def _write_png(fig, buf):
     # ~10 ms; plot all parses ~60 labels). The parses are read-only images: the same pixels, tested.
     canvas.get_renderer().mathtext_parser = _mathtext_parser()
     canvas.draw()
-    imsave(buf, canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi,
-           pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
+    buf.write(png_encode(np.asarray(canvas.buffer_rgba()), fig.dpi))
 
 
 def png_bytes(scene, columns, draw=None):
