@@ -5,6 +5,12 @@
 Runs the two whole processes alternately ``--runs`` times (wall time; figures into a temporary folder)
 and prints both medians and their ratio (target: at most 5). Interleaving matters on a shared machine
 whose speed drifts by tens of per cent within minutes: benchmarks/run.py times each once in a block.
+
+Both sides start from compiled bytecode, as after ``pip install``: matplotlib's modules are compiled at
+install; an editable install's sources are compiled on first import and, where PYTHONDONTWRITEBYTECODE is
+set (this project's shared machines), on every import (~0.1 s per process for imm-ns's ~100 modules).
+The script therefore compiles the imported package's modules first (``compileall``, into the usual
+``__pycache__`` folders, which git ignores) unless ``--no-compile``.
 """
 import argparse
 import statistics
@@ -24,7 +30,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=7)
     ap.add_argument("--workers", default=None)
+    ap.add_argument("--no-compile", action="store_true", help="leave the package's bytecode as it is")
     a = ap.parse_args(argv)
+    if not a.no_compile:
+        import compileall
+        from pathlib import Path
+
+        import imm_ns
+        compileall.compile_dir(str(Path(imm_ns.__file__).parent), quiet=1)
     base, plot = [], []
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "imm_ns.cli", "plot", "all", "--out", tmp]
@@ -35,7 +48,8 @@ def main(argv=None):
             plot.append(wall(cmd))
     b, p = statistics.median(base), statistics.median(plot)
     print(f"import matplotlib.pyplot: median {b:.3f} s (min {min(base):.3f}); plot all: median {p:.3f} s "
-          f"(min {min(plot):.3f}); ratio of medians {p / b:.2f} over {a.runs} interleaved runs (target <= 5)")
+          f"(min {min(plot):.3f}); ratio of medians {p / b:.2f} over {a.runs} interleaved runs (target <= 5)"
+          + ("; package bytecode left as it was" if a.no_compile else ""))
 
 
 if __name__ == "__main__":

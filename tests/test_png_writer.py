@@ -46,8 +46,10 @@ def _synthetic(case):
         ax.plot(x, (k + 1) * x**2 + 0.1, color="C0")
         if case == "ylog":
             ax.set_yscale("log")
-        if case == "xlog":
+        if case in ("xlog", "xlog_narrow"):
             ax.set_xscale("log")
+        if case == "xlog_narrow":               # less than a decade: the log formatter labels minor ticks
+            ax.set_xlim(0.2, 0.9)
         ax.minorticks_on()
         if case == "styled":        # long major ticks from the corners cross the red minor ones: the order shows
             ax.tick_params(which="minor", length=6, width=1.5, color="red")
@@ -59,13 +61,14 @@ def _synthetic(case):
     return fig
 
 
-@pytest.mark.parametrize("case,replaced", [("plain", 4), ("sharex", 4), ("ylog", 2), ("xlog", 2), ("styled", 4),
-                                           ("grid", 0)])
+@pytest.mark.parametrize("case,replaced", [("plain", 4), ("sharex", 4), ("ylog", 4), ("xlog", 4), ("xlog_narrow", 2),
+                                           ("styled", 4), ("grid", 0)])
 def test_minor_tick_marks_are_the_ticks_pixels(case, replaced):
     """Minor ticks drawn as marks (figures.minor_ticks) give matplotlib's own ticks' pixels: shared axes,
-    only one axis of an axes linear (the other's minor Ticks stay, and the drawing order x, x minor, y,
-    y minor holds), ticks styled by tick_params (red, longer: the blending order shows); a minor grid
-    keeps matplotlib's Ticks."""
+    log axes, only one axis of an axes replaced (the other's minor Ticks stay, and the drawing order x,
+    x minor, y, y minor holds), ticks styled by tick_params (red, longer: the blending order shows); a minor grid
+    keeps matplotlib's Ticks, and so does a log axis showing less than a decade (its minor ticks are
+    labelled: the labels are there, pixel for pixel)."""
     from imm_ns.figures.minor_ticks import mark_minor_ticks
     ref, out = io.BytesIO(), io.BytesIO()
     with rc_context(RC):
@@ -82,16 +85,22 @@ def test_minor_tick_marks_are_the_ticks_pixels(case, replaced):
     assert np.array_equal(pa, pb), f"{np.sum(np.any(pa != pb, axis=-1))} pixels differ"
 
 
-@pytest.mark.parametrize("name", ["fig3", "fig9"])
-def test_minor_ticks_are_marks_in_shipped_figures(name):
-    """The shipped alpha and sonine figures do get their minor ticks as marks (the pixel test above is then
-    a test of them): every linear axis, and no axis builds more than the one template minor Tick."""
+@pytest.mark.parametrize("name,per_axes", [("fig3", 2), ("fig9", 2), ("fig8", None)])
+def test_minor_ticks_are_marks_in_shipped_figures(name, per_axes):
+    """The shipped alpha, sonine and unsteady figures do get their minor ticks as marks (the pixel test above
+    is then a test of them): both axes of every alpha and sonine panel; in Fig. 8 every log axis (its four
+    xi* axes and the three log y axes; its linear a2 axis has no minor ticks); no axis builds more than the
+    one template minor Tick."""
     from imm_ns.figures.minor_ticks import MinorTickMarks
     fig = _figure(name)
     with rc_context(RC):
         draw._write_png(fig, io.BytesIO())
     marks = [a for ax in fig.axes for a in ax.get_children() if isinstance(a, MinorTickMarks)]
-    assert len(marks) == 2 * len(fig.axes)
+    if per_axes:
+        assert len(marks) == per_axes * len(fig.axes)
+    else:
+        logs = [axis for ax in fig.axes for axis in (ax.xaxis, ax.yaxis) if axis.get_scale() == "log"]
+        assert len(logs) == 7 and sorted(map(id, logs)) == sorted(id(m.axis) for m in marks)
     assert all(len(m.locations()) >= 5 for m in marks)
     assert max(len(axis.minorTicks) for ax in fig.axes for axis in (ax.xaxis, ax.yaxis)) <= 1
 

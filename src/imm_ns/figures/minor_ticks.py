@@ -3,8 +3,9 @@
 matplotlib makes every minor tick a ``Tick`` of five artists (two tick lines, a grid line, two labels),
 built once per position (~0.6 ms each) and updated in each of the constrained layout's two passes and
 again in the draw: about a fifth of ``imm-ns plot all``'s drawing goes to the ~25 minor ticks of each
-linear axis. Where a minor tick is only a mark (linear scale, no labels, no grid line: what
-``Axes.minorticks_on`` gives with this package's style), :func:`mark_minor_ticks` hands the axis's minor
+linear axis, and more to a log axis's eight per decade. Where a minor tick is only a mark (no label, no
+grid line: what ``Axes.minorticks_on`` gives a linear axis with this package's style, and a log axis
+showing more than a decade), :func:`mark_minor_ticks` hands the axis's minor
 locator to a :class:`MinorTickMarks` artist that draws the same marks with the axis's own minor ``Tick``
 lines, each given every position at once (``draw_markers`` stamps the same snapped marker at each point),
 and gives the axis a ``NullLocator``, so that it builds and updates no minor ``Tick`` at all.
@@ -72,19 +73,31 @@ class MinorTickMarks(Artist):
 _EPS = 1e-9
 
 
+def _unlabelled(axis, locator):
+    """Whether the minor ticks of ``axis`` carry no label: a NullFormatter (linear axes after minorticks_on),
+    or a log axis whose formatter gives every minor location '' at the current view (more than a decade
+    shown: labels at the decades only)."""
+    formatter = axis.get_minor_formatter()
+    if isinstance(formatter, NullFormatter):
+        return True
+    if axis.get_scale() != "log":
+        return False
+    return all(label == "" for label in formatter.format_ticks(MinorTickMarks(axis, locator).locations()))
+
+
 def mark_minor_ticks(fig):
     """Replace the minor ``Tick`` objects of every eligible axis of ``fig``'s axes by a :class:`MinorTickMarks`.
 
-    Eligible: a linear axis with a minor locator, a ``NullFormatter`` (no labels) and no minor grid line.
+    Eligible: a linear or log axis with a minor locator, no minor labels (:func:`_unlabelled`, decided at
+    the view limits the figure has when this is called: call it just before drawing) and no minor grid.
     Axes sharing an axis share its locator: every eligible axis is found before any locator is replaced.
     """
     found = []
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
             locator = axis.get_minor_locator()
-            if (axis.get_scale() == "linear" and not isinstance(locator, NullLocator)
-                    and isinstance(axis.get_minor_formatter(), NullFormatter)
-                    and not axis.get_minor_ticks(1)[0].gridline.get_visible()):
+            if (axis.get_scale() in ("linear", "log") and not isinstance(locator, NullLocator)
+                    and not axis.get_minor_ticks(1)[0].gridline.get_visible() and _unlabelled(axis, locator)):
                 found.append((ax, axis, locator))
     for ax, axis, locator in found:
         # drawn right after its axis, as the axis draws its minor ticks after its major ones, and before the
