@@ -20,6 +20,15 @@ import tempfile
 import time
 
 
+def compile_package():
+    """Compile imm-ns's modules to bytecode (``__pycache__``), as ``pip install`` does: see the docstring."""
+    import compileall
+    from pathlib import Path
+
+    import imm_ns
+    compileall.compile_dir(str(Path(imm_ns.__file__).parent), quiet=1)
+
+
 def wall(cmd):
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, capture_output=True)
@@ -33,11 +42,7 @@ def main(argv=None):
     ap.add_argument("--no-compile", action="store_true", help="leave the package's bytecode as it is")
     a = ap.parse_args(argv)
     if not a.no_compile:
-        import compileall
-        from pathlib import Path
-
-        import imm_ns
-        compileall.compile_dir(str(Path(imm_ns.__file__).parent), quiet=1)
+        compile_package()
     base, plot = [], []
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "imm_ns.cli", "plot", "all", "--out", tmp]

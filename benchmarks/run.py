@@ -2,7 +2,8 @@
 
 Each timing is the median of several repeats (CPU time of this process for in-process work, wall
 time for whole processes) and is reported with a ratio to a baseline measured in the same run on
-the same machine, so the numbers survive a noisy, shared machine.
+the same machine, so the numbers survive a noisy, shared machine. The whole-process rows start from
+compiled bytecode, as after ``pip install`` (``plot_all_ratio.compile_package``).
 """
 from __future__ import annotations
 
@@ -35,6 +36,8 @@ def wall(cmd, repeat=5):
 
 
 def main():
+    from plot_all_ratio import compile_package        # benchmarks/ is this script's folder
+    compile_package()
     rows = []
     alpha = np.linspace(0.0, 1.0, 1_000_000)
     base = best(lambda: imm.nu_4_0(alpha, 3))

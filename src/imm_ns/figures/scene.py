@@ -2,7 +2,7 @@
 
 Every key is checked: an unknown key, a wrong type or a value out of range
 raises :class:`~imm_ns.errors.InputError` with a one-line message naming
-the file, the key and the allowed values. Only ``yaml.safe_load`` is used.
+the file, the key and the allowed values. Only PyYAML's safe loader is used (:func:`.config.read_config`).
 See the README ("Config format") for the keys.
 """
 from __future__ import annotations

@@ -2,7 +2,7 @@
 columns (the IMM normal solution of :mod:`imm_ns.unsteady.solver`, trajectories of the exact moment
 equations, DSMC transients) -> CSV -> PNG, as the alpha figures do.
 
-Config (every key checked; ``yaml.safe_load`` and the limits of :mod:`imm_ns.figures.scene`)::
+Config (every key checked; PyYAML's safe loader and the limits of :mod:`imm_ns.figures.scene`)::
 
     figure: fig7
     kind: unsteady
