@@ -40,7 +40,15 @@ def _synthetic(case):
     """A small figure of the package's style with minor ticks in one of several arrangements."""
     from matplotlib.figure import Figure
     fig = Figure(figsize=(4, 3), layout="constrained")
-    axes = fig.subplots(2, 1, sharex=(case == "sharex"), squeeze=False)[:, 0]
+    if case == "twinx":                          # the twin's hidden x axis shares the locator of the first
+        ax = fig.subplots()
+        ax.plot([0, 1], [0, 1])
+        ax.minorticks_on()
+        twin = ax.twinx()
+        twin.plot([0, 1], [1, 3])
+        twin.minorticks_on()
+        return fig
+    axes = fig.subplots(2, 1, sharex=(case in ("sharex", "sharex_grid_one")), squeeze=False)[:, 0]
     for k, ax in enumerate(axes):
         x = np.linspace(0.013, 0.97, 50)
         ax.plot(x, (k + 1) * x**2 + 0.1, color="C0")
@@ -56,28 +64,42 @@ def _synthetic(case):
             ax.tick_params(which="major", length=30)
             ax.set_xlim(0, 1)
             ax.set_ylim(0, 2.5)
-        if case == "grid":
+        if case == "grid" or (case == "sharex_grid_one" and k == 0):
             ax.grid(which="minor", color="0.8")
+        ax.set_xlabel("x label")
+        ax.set_ylabel("y label")
+        kw = {"hidden_x": None, "axis_off": None, "minor_pad": {"which": "minor", "pad": 25},
+              "major_labels_hidden": {"which": "major", "labelbottom": False},
+              "minor_out": {"which": "minor", "direction": "out", "length": 12}}
+        if case == "hidden_x":
+            ax.xaxis.set_visible(False)
+        elif case == "axis_off":
+            ax.set_axis_off()
+        elif kw.get(case):
+            ax.tick_params(**kw[case])
     return fig
 
 
 @pytest.mark.parametrize("case,replaced", [("plain", 4), ("sharex", 4), ("ylog", 4), ("xlog", 4), ("xlog_narrow", 2),
-                                           ("styled", 4), ("grid", 0)])
+                                           ("styled", 4), ("grid", 0), ("sharex_grid_one", 1), ("twinx", 2),
+                                           ("hidden_x", 2), ("axis_off", 0), ("minor_pad", 0),
+                                           ("major_labels_hidden", 2), ("minor_out", 0)])
 def test_minor_tick_marks_are_the_ticks_pixels(case, replaced):
     """Minor ticks drawn as marks (figures.minor_ticks) give matplotlib's own ticks' pixels: shared axes,
     log axes, only one axis of an axes replaced (the other's minor Ticks stay, and the drawing order x,
     x minor, y, y minor holds), ticks styled by tick_params (red, longer: the blending order shows); a minor grid
     keeps matplotlib's Ticks, and so does a log axis showing less than a decade (its minor ticks are
-    labelled: the labels are there, pixel for pixel)."""
+    labelled: the labels are there, pixel for pixel). Found by review, each once a pixel difference: a
+    hidden axis or axes (nothing drawn), a shared axis of which one member has a minor grid or is a twin's
+    hidden axis (the whole shared group keeps its Ticks), and tick_params under which the empty minor
+    labels' boxes move the axis label (a larger minor pad, hidden major labels, minor ticks pointing out)."""
     from imm_ns.figures.minor_ticks import mark_minor_ticks
     ref, out = io.BytesIO(), io.BytesIO()
     with rc_context(RC):
         _synthetic(case).savefig(ref, format="png")
         fig = _synthetic(case)
+        draw.spines_without_ticks(fig)           # as draw._write_png does
         assert mark_minor_ticks(fig) == replaced
-        for ax in fig.axes:
-            for spine in ax.spines.values():
-                spine.register_axis(None)
         fig.canvas.draw()
         fig.savefig(out, format="png")
     pa, pb = np.asarray(Image.open(ref)), np.asarray(Image.open(out))
@@ -106,13 +128,16 @@ def test_minor_ticks_are_marks_in_shipped_figures(name, per_axes):
 
 
 def test_png_encoder_round_trip():
-    """draw.png_encode against PIL's decoder: random pixels (every byte value, odd sizes), a one-pixel
-    image, the dpi; a non-RGBA array is an error."""
+    """draw.png_encode against PIL's decoder: random pixels (every byte value, odd sizes, a strided view),
+    a one-pixel image, the dpi; anything but an (h, w, 4) uint8 array is an error."""
     rng = np.random.default_rng(7)
     for shape in [(37, 53, 4), (1, 1, 4), (300, 7, 4)]:
         img = rng.integers(0, 256, size=shape, dtype=np.uint8)
         out = Image.open(io.BytesIO(draw.png_encode(img, 150)))
         assert out.mode == "RGBA" and np.allclose(out.info["dpi"], 150, rtol=1e-4)
         assert np.array_equal(np.asarray(out), img)
-    with pytest.raises(ValueError, match="RGBA"):
-        draw.png_encode(np.zeros((4, 4, 3), np.uint8), 100)
+    for bad in (np.zeros((4, 4, 3), np.uint8), np.zeros((4, 4, 4), float), np.zeros((4, 4), np.uint8)):
+        with pytest.raises(ValueError, match="RGBA"):
+            draw.png_encode(bad, 100)
+    strided = rng.integers(0, 256, size=(20, 30, 4), dtype=np.uint8)[::2, ::3]      # not contiguous
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(draw.png_encode(strided, 72)))), strided)

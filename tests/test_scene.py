@@ -215,3 +215,17 @@ def test_yaml_error_words_are_the_pure_python_parsers(tmp_path):
     with pytest.raises(InputError) as err:
         read_config(bad)
     assert expected in str(err.value)
+
+
+def test_a_tab_is_refused_as_safe_load_refuses_it(tmp_path):
+    """libyaml would take the tab after a value for whitespace; yaml.safe_load refuses it, and so does
+    read_config (found by review: the C loader had widened what configs are accepted)."""
+    from imm_ns.figures.config import read_config
+    text = find_config("fig3").read_text(encoding="utf-8").replace("figure: fig3", "figure: fig3\t", 1)
+    assert "fig3\t" in text
+    with pytest.raises(yaml.YAMLError):
+        yaml.safe_load(text)
+    bad = tmp_path / "tab.yaml"
+    bad.write_text(text, encoding="utf-8")
+    with pytest.raises(InputError, match="not valid YAML"):
+        read_config(bad)

@@ -734,7 +734,8 @@ def test_dop853_tableau_is_scipys():
 @pytest.mark.parametrize("ratio", [1.5, 3.0, 30.0])
 def test_dop853_is_solve_ivp_step_for_step(ratio):
     """Fig. 7's system (8 starts, d = 3, q = 1/2, alpha = 1/2) at three baths: the same numbers as
-    solve_ivp(method="DOP853") at every one of the 3001 output times, and the same evaluation count."""
+    solve_ivp(method="DOP853") at every one of the 3001 output times, bit for bit, and the same evaluation
+    count."""
     from imm_ns.unsteady import dop853
     d, q, alpha = 3, 0.5, 0.5
     z, n40, l1 = (float(f(alpha, d)) for f in (imm.cooling_rate, imm.nu_4_0, imm.lambda_1))
@@ -756,7 +757,7 @@ def test_dop853_is_solve_ivp_step_for_step(ratio):
     ref = solve_ivp(rhs("scipy"), (0, 400), y0, method="DOP853", rtol=1e-12, atol=1e-14, t_eval=t)
     ours = dop853.solve(rhs("ours"), (0, 400), y0, t, rtol=1e-12, atol=1e-14)
     assert ref.status == 0 and ours.shape == ref.y.shape
-    np.testing.assert_allclose(ours, ref.y, rtol=1e-13, atol=0)
+    assert np.array_equal(ours, ref.y)                   # the same floating-point operations
     assert count["ours"] == count["scipy"] == ref.nfev
 
 

@@ -291,11 +291,15 @@ def read_config(path):
     """The YAML document of the config file ``path`` (bounded read, event check, safe loading)."""
     path = Path(path)
     text = _read_text(path)
+    # libyaml takes a tab for whitespace where the pure-Python scanner refuses it (after a value, before a
+    # comment, in flow collections): a text with a tab is read by the pure-Python parser alone, so that the
+    # configs accepted are exactly those yaml.safe_load accepts
+    fast = FAST_LOADER if "\t" not in text else yaml.SafeLoader
     try:
         try:
-            return _load(text, path, FAST_LOADER)
+            return _load(text, path, fast)
         except yaml.YAMLError:
-            if FAST_LOADER is yaml.SafeLoader:
+            if fast is yaml.SafeLoader:
                 raise
             return _load(text, path, yaml.SafeLoader)      # the error, in the pure-Python parser's words
     except yaml.YAMLError as exc:

@@ -205,10 +205,11 @@ def png_encode(rgba, dpi):
     drawing; on these mostly white figures filter 0 compresses as well (within ~3 %) in half the time.
     tests/test_png_writer.py decodes the result with PIL and compares pixels, dpi and the Software text."""
     import matplotlib
-    rgba = np.ascontiguousarray(rgba, dtype=np.uint8)
-    h, w, channels = rgba.shape
-    if channels != 4:
-        raise ValueError(f"png_encode: an RGBA image is required, got {channels} channels")
+    rgba = np.asarray(rgba)
+    if rgba.dtype != np.uint8 or rgba.ndim != 3 or rgba.shape[2] != 4:
+        raise ValueError(f"png_encode: an 8-bit RGBA image (h, w, 4) of uint8 is required, got {rgba.dtype} "
+                         f"of shape {rgba.shape}")
+    h, w, _ = rgba.shape
     rows = np.zeros((h, 4 * w + 1), dtype=np.uint8)       # a leading 0 (filter none) on every row
     rows[:, 1:] = rgba.reshape(h, 4 * w)
     per_metre = int(dpi / 0.0254 + 0.5)
@@ -217,8 +218,22 @@ def png_encode(rgba, dpi):
                      _png_chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0)),
                      _png_chunk(b"tEXt", b"Software\x00" + software),
                      _png_chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1)),
-                     _png_chunk(b"IDAT", zlib.compress(rows.tobytes(), PNG_COMPRESS_LEVEL)),
+                     _png_chunk(b"IDAT", zlib.compress(rows, PNG_COMPRESS_LEVEL)),
                      _png_chunk(b"IEND", b"")])
+
+
+def spines_without_ticks(fig):
+    """Let the layout skip each spine's tick update where every tick of the axes points in.
+
+    A spine's extent takes in its axis's ticks only where they point out of the axes; with every tick
+    (major and minor, of both axes) pointing in, as the style sets, it is the spine's own, so the layout
+    need not update an axis's ticks for each of its spines (four per axes and layout pass: 14 % of plot
+    all's drawing; the same pixels, tested). Axes with a tick pointing out (tick_params) keep theirs."""
+    for ax in fig.axes:
+        ticks = [t for axis in (ax.xaxis, ax.yaxis) for t in (axis.get_major_ticks(1)[0], axis.get_minor_ticks(1)[0])]
+        if all(t.get_tickdir() == "in" for t in ticks):
+            for spine in ax.spines.values():
+                spine.register_axis(None)
 
 
 def _write_png(fig, buf):
@@ -227,13 +242,7 @@ def _write_png(fig, buf):
     tick and label still laid out) and then draws again; the Agg canvas's draw runs the layout and draws once.
     About a quarter of the drawing time of ``plot all``; tests/test_png_writer.py checks the pixels against savefig's."""
     fig.set_dpi(RC["savefig.dpi"])
-    if RC["xtick.direction"] == RC["ytick.direction"] == "in":
-        # a spine's extent takes in its axis's ticks only where they point out of the axes; with the style's
-        # ticks pointing in it is the spine's own, so the layout need not update an axis's ticks for each of
-        # its spines (four per axes and layout pass: 14 % of plot all's drawing; the same pixels, tested)
-        for ax in fig.axes:
-            for spine in ax.spines.values():
-                spine.register_axis(None)
+    spines_without_ticks(fig)
     mark_minor_ticks(fig)        # minor ticks as marks, not one Tick each (a fifth of the drawing; the same pixels)
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
     # every Agg renderer brings its own MathTextParser, whose parse cache is then per figure: one parser for

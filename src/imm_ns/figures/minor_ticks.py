@@ -54,7 +54,8 @@ class MinorTickMarks(Artist):
         return _in_view(axis, locs)
 
     def draw(self, renderer):
-        if not self.get_visible():
+        if not (self.get_visible() and self.axis.get_visible() and self.axis.axes.axison):
+            self.stale = False                     # as Axes.draw and Axis.draw: nothing of a hidden axis
             return
         locs = self.locations()
         if locs.size:
@@ -85,20 +86,50 @@ def _unlabelled(axis, locator):
     return all(label == "" for label in formatter.format_ticks(MinorTickMarks(axis, locator).locations()))
 
 
+def _eligible(axis, locator):
+    """Whether matplotlib's minor Ticks of ``axis`` may be replaced by marks without a pixel changing."""
+    if axis.get_scale() not in ("linear", "log") or isinstance(locator, NullLocator):
+        return False
+    if not (axis.get_visible() and axis.axes.axison):
+        return False
+    minor, major = axis.get_minor_ticks(1)[0], axis.get_major_ticks(1)[0]
+    if minor.gridline.get_visible():
+        return False
+    # the minor Ticks' empty labels still have (zero-size) boxes, which matplotlib takes in when it places
+    # the axis label and the offset text: they change nothing while they lie within the major labels'
+    # extent (the ticks point in, the minor pad is no larger, a minor label is shown only where major
+    # ones are). Outside that (tick_params of the user's), matplotlib's Ticks stay.
+    if minor.get_tickdir() != "in" or minor.get_pad() > major.get_pad():
+        return False
+    if any(m.get_visible() and not j.get_visible()
+           for m, j in ((minor.label1, major.label1), (minor.label2, major.label2))):
+        return False
+    return _unlabelled(axis, locator)
+
+
 def mark_minor_ticks(fig):
     """Replace the minor ``Tick`` objects of every eligible axis of ``fig``'s axes by a :class:`MinorTickMarks`.
 
-    Eligible: a linear or log axis with a minor locator, no minor labels (:func:`_unlabelled`, decided at
-    the view limits the figure has when this is called: call it just before drawing) and no minor grid.
-    Axes sharing an axis share its locator: every eligible axis is found before any locator is replaced.
+    Eligible (:func:`_eligible`): a visible linear or log axis with a minor locator, no minor labels
+    (:func:`_unlabelled`, decided at the view limits the figure has when this is called), no minor grid,
+    and minor ticks that point in with a pad no larger than the major ones'. Axes sharing an axis share its
+    locator: a shared group is replaced only if every member is eligible (a twin's hidden axis keeps the
+    group's matplotlib Ticks). The figure keeps the change (its replaced axes have a NullLocator, so
+    ``get_xticks(minor=True)`` is empty, and later changes to their minor ticks are not seen): call this
+    just before the one drawing of a figure, as :func:`imm_ns.figures.draw._write_png` does.
+
+    Drawing order: each axis's marks are drawn right after the axis (its major ticks, label and offset
+    text), both sides' at once; matplotlib draws each minor Tick's two sides in turn, before the axis label.
+    The two orders differ only where a minor tick mark would overlap the axis label, the offset text or
+    another mark of the same axis, which the eligibility rules out for these figures.
     """
-    found = []
+    candidates = {}                    # id(shared minor Ticker) -> [(ax, axis, locator, eligible)]
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
             locator = axis.get_minor_locator()
-            if (axis.get_scale() in ("linear", "log") and not isinstance(locator, NullLocator)
-                    and not axis.get_minor_ticks(1)[0].gridline.get_visible() and _unlabelled(axis, locator)):
-                found.append((ax, axis, locator))
+            candidates.setdefault(id(axis.minor), []).append((ax, axis, locator, _eligible(axis, locator)))
+    found = [(ax, axis, locator) for group in candidates.values() if all(e for *_, e in group)
+             for ax, axis, locator, _ in group]
     for ax, axis, locator in found:
         # drawn right after its axis, as the axis draws its minor ticks after its major ones, and before the
         # next axis: overlapping antialiased edges blend (8-bit, rounded) in drawing order

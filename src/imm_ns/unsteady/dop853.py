@@ -5,7 +5,7 @@ It is the algorithm of ``scipy.integrate.solve_ivp(fun, (t0, t_end), y0, method=
 step for step (SciPy's ``_ivp/rk.py`` and ``_ivp/common.py``): the same initial step, the same error norm
 (the 5th- and 3rd-order estimates combined), the same step-size controller (safety 0.9, step factors
 0.2 to 10, exponent -1/8) and the same interpolant at the requested times, on the same tableau
-(:mod:`._dop853_tableau`). ``tests/test_unsteady.py`` holds it to solve_ivp's numbers within 1e-13.
+(:mod:`._dop853_tableau`). ``tests/test_unsteady.py`` holds it to solve_ivp's numbers bit for bit.
 
 Why not solve_ivp itself: importing ``scipy.integrate`` brings in scipy.special, scipy.sparse and
 scipy.linalg, ~0.45 s of CPU (about a tenth of ``imm-ns plot all``'s, all of it in Fig. 7's process) for
@@ -90,7 +90,8 @@ def solve(fun, t_span, y0, t_eval, rtol=1e-3, atol=1e-6):
     t_eval : array_like
         Increasing times within ``t_span`` at which the solution is returned.
     rtol, atol : float
-        Relative and absolute tolerances of the local error (per component: atol + rtol |y|).
+        Relative and absolute tolerances of the local error (per component: atol + rtol |y|); rtol is
+        raised to 100 machine epsilons (2.2e-14) if smaller, as solve_ivp raises it.
 
     Returns
     -------
@@ -104,6 +105,7 @@ def solve(fun, t_span, y0, t_eval, rtol=1e-3, atol=1e-6):
             t_eval.size and (t_eval[0] < t0 or t_eval[-1] > t_end)):
         raise ValueError("dop853.solve: t_end > t0 and increasing t_eval within t_span are required")
     y = np.asarray(y0, dtype=float).copy()
+    rtol = max(float(rtol), 100 * np.finfo(float).eps)        # solve_ivp's floor (it warns; this is silent)
 
     def f_of(t, state):
         return np.asarray(fun(t, state), dtype=float)
