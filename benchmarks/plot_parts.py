@@ -12,7 +12,8 @@ machine whose speed drifts within minutes disturbs less than either time alone):
   the nine figures' rendered pixels;
 
 and, as whole processes (wall time, medians), ``import numpy, scipy.integrate`` against ``import numpy``:
-the import that ``imm_ns.unsteady.dop853`` spares Fig. 7's process.
+the import that ``imm_ns.unsteady.dop853`` spares Fig. 7's process. Last, what is left of one kind: the
+mathtext parses of one drawing of all nine (count, and CPU time).
 """
 import argparse
 import gc
@@ -96,6 +97,23 @@ def main(argv=None):
         ratio = statistics.median(x / y for x, y in zip(after, before))
         rows.append((what, statistics.median(before), statistics.median(after), ratio))
 
+    # what is left: the mathtext parses of one drawing of all nine from a fresh shared parser
+    import matplotlib.mathtext as mathtext
+    parse, spent = mathtext.MathTextParser._parse_cached, []
+
+    def timed(self, *args):
+        t0 = time.process_time()
+        out = parse(self, *args)
+        spent.append(time.process_time() - t0)
+        return out
+    draw._PARSER.clear()
+    mathtext.MathTextParser._parse_cached = timed
+    try:
+        draw_all()
+    finally:
+        mathtext.MathTextParser._parse_cached = parse
+    misses = [t for t in spent if t > 5e-4]          # a cache hit costs microseconds
+
     def wall(code):
         ts = []
         for _ in range(a.rounds):
@@ -111,6 +129,8 @@ def main(argv=None):
         print(f"| {what} | {b:.3f} | {t:.3f} | {r:.2f} |")
     print(f"\nimport scipy.integrate (whole process, wall, medians): {with_scipy - np_only:.3f} s beyond "
           f"import numpy ({with_scipy:.3f} s against {np_only:.3f} s)")
+    print(f"mathtext, one drawing of all nine from a fresh parser: {len(spent)} parse calls, {len(misses)} of them "
+          f"parsed (not cached), {sum(spent):.3f} s of CPU")
 
 
 if __name__ == "__main__":
