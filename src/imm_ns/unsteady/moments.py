@@ -48,7 +48,7 @@ def moment_trajectories(d, q, alpha, xi_s, starts, t_end=400.0, num=3000):
     start; DOP853's error norm is then the RMS over the K starts, so each start's local error is held to
     within sqrt(2 K) of rtol 1e-12). K starts cost about what the slowest one costs alone. The integrator is
     :func:`imm_ns.unsteady.dop853.solve`, solve_ivp's DOP853 step for step (the same numbers, tested)
-    without the ~0.45 s import of scipy.integrate."""
+    without the ~0.5 s import of scipy.integrate."""
     z, n40, l1 = (float(f(alpha, d)) for f in (imm.cooling_rate, imm.nu_4_0, imm.lambda_1))
     g = (xi_s - z) / 2
     T0 = np.array([float(s[0]) for s in starts])
