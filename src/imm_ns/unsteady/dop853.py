@@ -8,8 +8,8 @@ step for step (SciPy's ``_ivp/rk.py`` and ``_ivp/common.py``): the same initial 
 (:mod:`._dop853_tableau`). ``tests/test_unsteady.py`` holds it to solve_ivp's numbers bit for bit.
 
 Why not solve_ivp itself: importing ``scipy.integrate`` brings in scipy.special, scipy.sparse and
-scipy.linalg, ~0.5 s (`benchmarks/plot_parts.py`) (about a tenth of ``imm-ns plot all``'s, all of it in Fig. 7's process) for
-~0.07 s of solving.
+scipy.linalg: ~0.5 s (``benchmarks/plot_parts.py``), about a tenth of ``imm-ns plot all``'s CPU, all of it
+in Fig. 7's process, for ~0.07 s of solving.
 
 References
 ----------
