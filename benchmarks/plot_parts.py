@@ -18,6 +18,8 @@ mathtext parses of one drawing of all nine (count, and CPU time).
 import argparse
 import gc
 import io
+import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -30,7 +32,16 @@ def _cpu(fn):
     return time.process_time() - t0
 
 
+def _interrupted(signum, frame):
+    # Ctrl-C: leave at once, quietly. The default KeyboardInterrupt can land inside one of matplotlib's weakref
+    # callbacks, where Python prints it as an ignored exception and goes on drawing.
+    sys.stderr.write("plot_parts: interrupted\n")
+    sys.stderr.flush()
+    os._exit(130)
+
+
 def main(argv=None):
+    signal.signal(signal.SIGINT, _interrupted)
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=8)
     a = ap.parse_args(argv)
