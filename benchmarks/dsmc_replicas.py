@@ -9,6 +9,8 @@ Writes figures/dsmc_replicas.csv and prints a markdown table.
 Run: python benchmarks/dsmc_replicas.py [--reps R] [--samples S] [--workers W]
 """
 import math
+import multiprocessing
+import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
@@ -17,6 +19,7 @@ import numpy as np
 from imm_ns.dsmc.driver import measure
 from imm_ns.dsmc.measurements import A2
 from imm_ns.dsmc.params import SimParams
+from imm_ns.dsmc.sweep import _stop_pool, _worker_init
 from imm_ns.files import atomic_write
 
 N = 10_000
@@ -34,8 +37,18 @@ def main():
     samples = int(sys.argv[sys.argv.index("--samples") + 1]) if "--samples" in sys.argv else 1100
     points = [(d, a, xi) for a in (0.2, 0.5, 0.8) for d in (2, 3) for xi in (0.62, 1.0)]
     jobs = [(d, a, xi, 5000 + r, samples) for (d, a, xi) in points for r in range(reps)]
-    with ProcessPoolExecutor(workers) as ex:
+    # the workers as the sweep's: they ignore the terminal's Ctrl-C, which the parent turns into a stop of the
+    # pool (with a plain pool, a worker caught KeyboardInterrupt as a job's result and went on, and the
+    # parent's exit waited for all 720 jobs)
+    ex = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"), initializer=_worker_init,
+                             initargs=(os.getpid(),))
+    try:
         res = list(ex.map(one, jobs, chunksize=4))
+    except KeyboardInterrupt:
+        _stop_pool(ex, [], grace=5.0)
+        sys.stderr.write("dsmc_replicas: interrupted; nothing written\n")
+        sys.exit(130)
+    ex.shutdown()
     print(f"IMM, N = {N}, {samples} samples per run, {reps} runs per point")
     print("| d | alpha | xi*_s | mean a2 - (3.13) | +- | in sigma of the mean | spread / mean error | mean z^2 |")
     print("|---|---|---|---|---|---|---|---|")
