@@ -222,3 +222,65 @@ def test_interrupted_resim_then_plain_rerun_resumes_not_the_old_result(tmp_path)
         stop.clear_stop()
     assert not path.exists() and path.with_name(path.name + ".before-resim").exists()
     assert Store(tmp_path).load(m) is None            # the plain rerun will resume, not reuse
+
+
+def _group_alive(pgid):
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_ctrl_c_during_plot_all_leaves_no_figure_worker(tmp_path):
+    """Ctrl-C (SIGINT to the terminal's process group) while plot all's workers draw: the command exits 130
+    with its one line, and no process of the group is left. Before, a worker that took the Ctrl-C inside a
+    figure passed it back as that figure's result and waited for a next job of a parent that had gone:
+    idle orphans (38 found on the development machine after interrupted runs)."""
+    proc = subprocess.Popen([sys.executable, "-m", "imm_ns.cli", "plot", "all", "--out", str(tmp_path / "out"),
+                             "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:           # until both figure workers exist (they draw for seconds)
+        kids = subprocess.run(["ps", "--ppid", str(proc.pid), "-o", "pid="], capture_output=True, text=True).stdout.split()
+        if len(kids) >= 2 or proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None and len(kids) >= 2, "plot all ended before its workers could be interrupted"
+    time.sleep(0.3)                                # inside a figure
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, (proc.returncode, err[-2000:])
+    assert err.strip().splitlines()[-1] == "imm-ns: interrupted" and "Traceback" not in err, err[-2000:]
+    deadline = time.monotonic() + 10
+    while _group_alive(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = subprocess.run(["ps", "-eo", "pid,pgid,cmd"], capture_output=True, text=True).stdout
+    assert not _group_alive(proc.pid), [l for l in left.splitlines() if l.split()[1:2] == [str(proc.pid)]]
+    assert not (tmp_path / "out" / "fig1.png").exists()     # nothing half-written
+
+
+def test_plot_all_workers_exit_when_the_parent_is_killed(tmp_path):
+    """plot all's figure workers die with their parent (as the DSMC workers do): killed while they draw, the
+    parent leaves no orphan. Before, they finished their figure and waited for a next job forever (the race
+    by which an interrupted run, Ctrl-C landing while the pool was being forked, left idle orphans)."""
+    proc = subprocess.Popen([sys.executable, "-m", "imm_ns.cli", "plot", "all", "--out", str(tmp_path / "out"),
+                             "--workers", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.monotonic() + 60
+    kids = []
+    while time.monotonic() < deadline and proc.poll() is None:
+        kids = subprocess.run(["ps", "--ppid", str(proc.pid), "-o", "pid="], capture_output=True, text=True).stdout.split()
+        if len(kids) >= 2:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None and len(kids) >= 2, "plot all ended before its workers could be seen"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 15
+    while _group_alive(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    alive = _group_alive(proc.pid)
+    if alive:
+        os.killpg(proc.pid, signal.SIGKILL)
+    assert not alive, "figure workers outlived their killed parent"

@@ -42,6 +42,14 @@ def _scenes(names, config):
 DRAWING_GC_THRESHOLDS = (20000, 20, 20)
 
 
+def _figure_worker(parent):
+    """A figure worker: the DSMC workers' set-up (the terminal's Ctrl-C ignored, the parent stops the pool;
+    SIGTERM ends it; it dies with the parent), and the collector's thresholds for drawing."""
+    from imm_ns.dsmc.sweep import _worker_init
+    _worker_init(parent)
+    gc.set_threshold(*DRAWING_GC_THRESHOLDS)
+
+
 def _product(job):
     """(scene, CSV text, PNG bytes or None) of one figure: its columns (DSMC from the store), then the PNG
     drawn from the CSV's own numbers."""
@@ -99,13 +107,21 @@ def plot(names, config, out, no_png, no_sim, resim, cache, workers, scheduler):
         from concurrent.futures import ProcessPoolExecutor
         from imm_ns.figures.kinds import cost
         order = sorted(range(len(jobs)), key=lambda i: -cost(jobs[i][0]))      # the costliest first
+        from imm_ns.dsmc.sweep import _stop_pool
         gc.freeze()                   # what the parent has built (modules, scenes) is never scanned in the workers
+        pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"), initializer=_figure_worker,
+                                   initargs=(os.getpid(),))
         try:
-            with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"), initializer=gc.set_threshold,
-                                     initargs=DRAWING_GC_THRESHOLDS) as ex:
-                done = dict(zip(order, ex.map(_product, [jobs[i] for i in order])))
+            done = dict(zip(order, pool.map(_product, [jobs[i] for i in order])))
+        except BaseException:
+            # Ctrl-C, or a figure's error: the workers are stopped, not left behind. (A worker that took the
+            # terminal's Ctrl-C inside a figure passed it back as that figure's result and waited for the next
+            # job of a parent that had gone: idle orphans, found 38 of them after interrupted runs.)
+            _stop_pool(pool, [], grace=2.0)
+            raise
         finally:
             gc.unfreeze()
+        pool.shutdown()
         products = [done[i] for i in range(len(jobs))]
     else:
         before = gc.get_threshold()
