@@ -22,15 +22,19 @@ from matplotlib.artist import Artist
 from matplotlib.ticker import NullFormatter, NullLocator
 
 
-def _in_view(axis, locs):
+def minor_locations(axis, locator):
+    """The minor locations ``axis`` would draw with ``locator`` (data coordinates): the locator's, less those
+    near a major location, within the view interval (``Axis.get_minorticklocs``, ``Axis._update_ticks``)."""
+    locs = np.asarray(locator(), dtype=float)
     tr = axis.get_transform()
-    lo, hi = sorted(axis.get_view_interval())
-    a, b = tr.transform([lo, hi])
-    if a > b:
-        a, b = b, a
-    tol = (b - a) * 1e-10
+    lo, hi = sorted(tr.transform(sorted(axis.get_view_interval())))
+    if axis.remove_overlapping_locs and locs.size:
+        major = tr.transform(np.asarray(axis.get_majorticklocs(), dtype=float))
+        near = np.isclose(tr.transform(locs)[:, None], major[None, :], atol=(hi - lo) * 1e-5, rtol=0)
+        locs = locs[~near.any(axis=1)]
+    tol = (hi - lo) * 1e-10
     t = tr.transform(locs)
-    return locs[(t >= a - tol) & (t <= b + tol)]
+    return locs[(t >= lo - tol) & (t <= hi + tol)]
 
 
 class MinorTickMarks(Artist):
@@ -42,16 +46,8 @@ class MinorTickMarks(Artist):
         self.set_in_layout(False)                  # as the axis's minor ticks: marks inside the axes, no labels
 
     def locations(self):
-        """The minor locations the axis would draw (data coordinates)."""
-        axis = self.axis
-        locs = np.asarray(self.locator(), dtype=float)
-        if axis.remove_overlapping_locs and locs.size:
-            tr = axis.get_transform()
-            major = tr.transform(np.asarray(axis.get_majorticklocs(), dtype=float))
-            lo, hi = sorted(tr.transform(axis.get_view_interval()))
-            near = np.isclose(tr.transform(locs)[:, None], major[None, :], atol=(hi - lo) * 1e-5, rtol=0)
-            locs = locs[~near.any(axis=1)]
-        return _in_view(axis, locs)
+        """:func:`minor_locations` of the axis with its former locator."""
+        return minor_locations(self.axis, self.locator)
 
     def draw(self, renderer):
         if not (self.get_visible() and self.axis.get_visible() and self.axis.axes.axison):
@@ -83,7 +79,7 @@ def _unlabelled(axis, locator):
         return True
     if axis.get_scale() != "log":
         return False
-    return all(label == "" for label in formatter.format_ticks(MinorTickMarks(axis, locator).locations()))
+    return all(label == "" for label in formatter.format_ticks(minor_locations(axis, locator)))
 
 
 def _eligible(axis, locator):
